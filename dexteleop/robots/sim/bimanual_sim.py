@@ -1,0 +1,139 @@
+"""MuJoCo backend of the bimanual robot: stepping, joint read-out, tactile, cameras."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from dexteleop.errors import ModelError
+from dexteleop.robots.models.bimanual_constants import (
+    FINGERTIPS,
+    JOINT_NAMES,
+    TACTILE_PAD_SITES,
+)
+from dexteleop.robots.models.bimanual_scene import TACTILE_SENSOR_DIM
+from dexteleop.robots.sim.sim_task import SimTask
+
+
+class BimanualSim:
+    """The robot (and optional task objects) in MuJoCo, advanced one control tick at a time.
+
+    Args:
+        model: compiled scene holding the 56 canonical joints, actuators and tactile sensors.
+        control_dt: control period [s]; each :meth:`step` advances this much simulated time.
+        camera_sizes: camera name -> (width, height) of the images :meth:`render` returns.
+        task: the task whose objects are in ``model`` (placed at :meth:`reset`).
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        control_dt: float,
+        camera_sizes: dict[str, tuple[int, int]] | None = None,
+        task: SimTask | None = None,
+        seed: int = 0,
+    ) -> None:
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.control_dt = control_dt
+        self.task = task
+        self.rng = np.random.default_rng(seed)
+        try:
+            joint_ids = [model.joint(n).id for n in JOINT_NAMES]
+            self._ctrl_idx = np.array([model.actuator(n).id for n in JOINT_NAMES])
+            sensors = [model.sensor(f"{t}_tactile") for t in FINGERTIPS]
+            self._pad_site_ids = np.array([model.site(s).id for s in TACTILE_PAD_SITES])
+        except KeyError as exc:
+            raise ModelError(f"scene lacks a canonical robot element: {exc}") from None
+        self._qpos_idx = model.jnt_qposadr[joint_ids]
+        self._joint_range = model.jnt_range[joint_ids].copy()
+        self._dof_idx = model.jnt_dofadr[joint_ids]
+        self._sensor_adr = np.array([s.adr[0] for s in sensors])
+        if any(s.dim[0] != TACTILE_SENSOR_DIM for s in sensors):
+            raise ModelError(f"tactile sensors must have dimension {TACTILE_SENSOR_DIM}")
+        self._steps_done = 0
+        self._ticks = 0
+        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self.camera_sizes = dict(camera_sizes or {})
+        for name in self.camera_sizes:
+            if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name) < 0:
+                raise ModelError(f"scene has no camera {name!r}")
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return float(self.data.time)
+
+    def reset(self, keyframe: str = "home") -> None:
+        """Reset the robot to a keyframe (and its targets), then let the task place its objects."""
+        key = self.model.key(keyframe)
+        mujoco.mj_resetData(self.model, self.data)
+        # Task objects may add qpos entries, so copy only the robot's part of the keyframe.
+        robot_q = np.asarray(key.qpos)[self._qpos_idx] if key.qpos.size == self.model.nq else None
+        if robot_q is None:
+            raise ModelError(f"keyframe {keyframe!r} does not match the model's nq")
+        self.data.qpos[self._qpos_idx] = robot_q
+        self.data.ctrl[self._ctrl_idx] = np.asarray(key.ctrl)[self._ctrl_idx]
+        if self.task is not None:
+            self.task.reset(self.model, self.data, self.rng)
+        mujoco.mj_forward(self.model, self.data)
+        self._steps_done = 0
+        self._ticks = 0
+
+    def step(self, q_target: ArrayLike) -> None:
+        """Set the 56 position targets [rad] and advance one control period."""
+        self.data.ctrl[self._ctrl_idx] = q_target
+        self._ticks += 1
+        # Count steps from the start so that non-integer ratios (30 Hz at 2 ms) keep time exact.
+        target_steps = round(self._ticks * self.control_dt / self.model.opt.timestep)
+        mujoco.mj_step(self.model, self.data, nstep=max(target_steps - self._steps_done, 0))
+        self._steps_done = target_steps
+
+    def joint_positions(self) -> NDArray[np.float64]:
+        """Measured joint positions (56,) [rad] in canonical order."""
+        return self.data.qpos[self._qpos_idx].copy()
+
+    def joint_limits(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Lower and upper joint limits (56,) [rad] in canonical order."""
+        return self._joint_range[:, 0].copy(), self._joint_range[:, 1].copy()
+
+    def joint_velocities(self) -> NDArray[np.float64]:
+        """Measured joint velocities (56,) [rad/s] in canonical order."""
+        return self.data.qvel[self._dof_idx].copy()
+
+    def joint_targets(self) -> NDArray[np.float64]:
+        """Current position targets (56,) [rad]."""
+        return self.data.ctrl[self._ctrl_idx].copy()
+
+    def tactile(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+        """Per fingertip: force on the pad (10, 3) [N], contact point (10, 3) [m], in contact (10,).
+
+        Forces and points are in the world frame.
+
+        Without contact the force is zero and the point is the pad centre, so the streams
+        stay finite and continuous.
+        """
+        raw = self.data.sensordata[self._sensor_adr[:, None] + np.arange(TACTILE_SENSOR_DIM)]
+        found = raw[:, 0] > 0
+        # The sensor reports the force the pad exerts on what it touches; the force acting on
+        # the fingertip is the opposite.
+        forces = np.where(found[:, None], -raw[:, 1:4], 0.0)
+        points = np.where(found[:, None], raw[:, 4:7], self.data.site_xpos[self._pad_site_ids])
+        return forces, points, found
+
+    def render(self, camera: str) -> NDArray[np.uint8]:
+        """Render one configured camera as an (H, W, 3) uint8 RGB image."""
+        width, height = self.camera_sizes[camera]
+        renderer = self._renderers.get((width, height))
+        if renderer is None:
+            renderer = mujoco.Renderer(self.model, height=height, width=width)
+            self._renderers[(width, height)] = renderer
+        renderer.update_scene(self.data, camera=camera)
+        return renderer.render()
+
+    def close(self) -> None:
+        """Release the offscreen rendering contexts."""
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers.clear()

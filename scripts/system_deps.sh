@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Install the Debian packages the tests use: Chromium + ChromeDriver (headset page tests in a
+# real browser) and the EGL/Mesa libraries MuJoCo renders with. Without root or apt, print
+# what is missing; the tests that need it then skip with a reason.
+set -euo pipefail
+need=()
+command -v chromium >/dev/null 2>&1 || need+=(chromium)
+command -v chromedriver >/dev/null 2>&1 || need+=(chromium-driver)
+ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1' || need+=(libegl1 libgl1-mesa-dri)
+if [[ ${#need[@]} -eq 0 ]]; then exit 0; fi
+if [[ $(id -u) -eq 0 ]] && command -v apt-get >/dev/null 2>&1; then
+  echo "system_deps: installing ${need[*]}"
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
+else
+  echo "system_deps: missing ${need[*]}; install them with your package manager (tests needing them will skip)" >&2
+fi

@@ -1,0 +1,227 @@
+"""The simulated bimanual robot behind the LeRobot Robot API."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from lerobot.robots.robot import Robot
+from lerobot.utils.errors import DeviceNotConnectedError
+
+from dexteleop.errors import ActionError, ConfigError
+from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig, SimCameraConfig
+from dexteleop.robots.dexteleop_bimanual import JOINT_KEYS, rated_joint_velocity
+from dexteleop.robots.models.bimanual_constants import FINGERTIPS, JOINT_NAMES
+from dexteleop.robots.models.bimanual_scene import build_bimanual_spec
+from dexteleop.robots.models.robot_kinematics import RobotKinematics
+
+
+def _config(**kw) -> DexTeleopBimanualConfig:
+    kw.setdefault("cameras", {})
+    return DexTeleopBimanualConfig(**kw)
+
+
+@pytest.fixture
+def robot():
+    with DexTeleopBimanual(_config()) as r:
+        yield r
+
+
+def _hold(obs: dict) -> dict:
+    return {k: obs[k] for k in JOINT_KEYS}
+
+
+def test_features_without_connection() -> None:
+    cfg = _config(cameras={"head": SimCameraConfig(64, 48), "left_wrist": SimCameraConfig(32, 24)})
+    r = DexTeleopBimanual(cfg)
+    assert isinstance(r, Robot)
+    assert r.name == r.robot_type == "dexteleop_bimanual"
+    assert not r.is_connected
+    obs = r.observation_features
+    assert [k for k in obs if k.endswith(".pos")] == [f"{n}.pos" for n in JOINT_NAMES]
+    for tip in FINGERTIPS:
+        for axis in "xyz":
+            assert obs[f"{tip}.force_{axis}"] is float
+            assert obs[f"{tip}.contact_{axis}"] is float
+    assert obs["head"] == (48, 64, 3) and obs["left_wrist"] == (24, 32, 3)
+    assert len(obs) == 56 + 60 + 2
+    assert list(r.action_features) == list(JOINT_KEYS)
+    with pytest.raises(DeviceNotConnectedError):
+        r.get_observation()
+
+
+def test_smoke_100_ticks_with_cameras() -> None:
+    cfg = _config(cameras={"head": SimCameraConfig(64, 48), "right_wrist": SimCameraConfig(32, 24)})
+    with DexTeleopBimanual(cfg) as r:
+        assert r.is_connected and set(r.cameras) == {"head", "right_wrist"}
+        obs = r.get_observation()
+        assert set(obs) == set(r.observation_features)
+        action = _hold(obs)
+        rng = np.random.default_rng(0)
+        for tick in range(100):
+            for k in JOINT_KEYS[6:28]:  # wiggle the left hand
+                action[k] = obs[k] + 0.05 * math.sin(tick / 10) + 0.01 * rng.standard_normal()
+            r.send_action(action)
+        obs = r.get_observation()
+        for k, v in obs.items():
+            if isinstance(v, np.ndarray):
+                assert v.dtype == np.uint8 and v.shape == r.observation_features[k]
+                assert v.std() > 0  # a real rendered picture, not a blank buffer
+            else:
+                assert isinstance(v, float) and math.isfinite(v), k
+        assert r.sim.time == pytest.approx(100 / 30, abs=0.001)  # quantised to 2 ms steps
+    assert not r.is_connected
+
+
+def test_send_action_clamps_limits_and_slew(robot: DexTeleopBimanual) -> None:
+    obs = robot.get_observation()
+    action = _hold(obs)
+    action["right_index_PIP.pos"] = 10.0  # far above the 1.7453 rad limit
+    action["left_elbow.pos"] = obs["left_elbow.pos"] - 1.0  # faster than the rated speed
+    step = rated_joint_velocity() / 30
+    sent = robot.send_action(action)
+    i_pip = JOINT_KEYS.index("right_index_PIP.pos")
+    i_elbow = JOINT_KEYS.index("left_elbow.pos")
+    assert sent["right_index_PIP.pos"] == pytest.approx(obs["right_index_PIP.pos"] + step[i_pip])
+    assert sent["left_elbow.pos"] == pytest.approx(obs["left_elbow.pos"] - step[i_elbow])
+    for _ in range(30):
+        sent = robot.send_action(action)
+    assert sent["right_index_PIP.pos"] == pytest.approx(1.7453)
+    assert sent["left_elbow.pos"] == pytest.approx(obs["left_elbow.pos"] - 1.0)
+    # The servos track the clamped targets.
+    obs = robot.get_observation()
+    assert obs["right_index_PIP.pos"] == pytest.approx(1.7453, abs=0.03)
+
+
+@pytest.mark.parametrize(
+    ("mutate", "message"),
+    [
+        (lambda a: a.pop("left_wrist_1.pos"), "missing \\['left_wrist_1.pos'\\]"),
+        (lambda a: a.__setitem__("left_wrist_9.pos", 0.0), "unknown \\['left_wrist_9.pos'\\]"),
+        (lambda a: a.__setitem__("right_thumb_IP.pos", float("nan")), "non-finite.*right_thumb_IP"),
+        (lambda a: a.__setitem__("right_thumb_IP.pos", "open"), "must be numbers"),
+    ],
+)
+def test_bad_actions_are_rejected_and_nothing_is_sent(robot, mutate, message) -> None:
+    obs = robot.get_observation()
+    action = _hold(obs)
+    mutate(action)
+    before = robot.sim.joint_targets()
+    t0 = robot.sim.time
+    with pytest.raises(ActionError, match=message):
+        robot.send_action(action)
+    np.testing.assert_array_equal(robot.sim.joint_targets(), before)
+    assert robot.sim.time == t0
+
+
+def test_bad_config_is_rejected() -> None:
+    with pytest.raises(ConfigError, match="backend='mars'"):
+        DexTeleopBimanualConfig(backend="mars")
+    with pytest.raises(ConfigError, match="unknown camera"):
+        DexTeleopBimanualConfig(cameras={"belly": SimCameraConfig()})
+    with pytest.raises(ConfigError, match="real backend"):
+        DexTeleopBimanual(_config(backend="real")).connect()
+
+
+class _MassOnFingertip:
+    """A test task: a plate of known mass on a vertical slider, resting on one fingertip pad.
+
+    The slider keeps the plate level and the contact is frictionless (a condim-1 pair), so
+    the pad carries exactly the plate's weight along the vertical.
+    """
+
+    name = "mass_on_fingertip"
+    instruction = "hold still"
+
+    def __init__(self, tip: str, mass: float, half: float = 0.003) -> None:
+        self.tip, self.mass, self.half = tip, mass, half
+        probe = build_bimanual_spec().compile()
+        kin = RobotKinematics.from_mujoco(probe)
+        self.q = probe.key("home").qpos.copy()
+        # Tilt the wrist until the distal phalanx is level, so that the pad's top faces up.
+        wrist = JOINT_NAMES.index(f"{tip.split('_')[0]}_wrist_1")
+        for _ in range(20):
+            slope = self.distal_axis(kin, self.q)[2]
+            dq = 1e-4
+            self.q[wrist] += dq
+            grad = (self.distal_axis(kin, self.q)[2] - slope) / dq
+            self.q[wrist] -= dq + slope / grad
+        data = mujoco.MjData(probe)
+        data.qpos[:] = self.q
+        mujoco.mj_forward(probe, data)
+        self.pad = data.site_xpos[probe.site(f"{tip}_pad").id].copy()
+        self.pad_radius = float(probe.geom(f"{tip}_pad_geom").size[0])
+
+    def distal_axis(self, kin: RobotKinematics, q: np.ndarray) -> np.ndarray:
+        """Unit vector along the distal phalanx (from the DIP joint to the fingertip), world."""
+        tip = kin.frame_pose(q, f"{self.tip}_fingertip")[:3, 3]
+        dip = kin.frame_pose(q, f"{self.tip}_DP")[:3, 3]
+        return (tip - dip) / np.linalg.norm(tip - dip)
+
+    def add_to_spec(self, spec: mujoco.MjSpec) -> None:
+        body = spec.worldbody.add_body(name="weight", pos=self.pad)
+        body.add_joint(name="weight_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=(0, 0, 1))
+        body.add_geom(
+            name="weight_geom",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=(0.008, 0.007, self.half),
+            mass=self.mass,
+            contype=1,
+            conaffinity=3,
+        )
+        spec.add_pair(geomname1="weight_geom", geomname2=f"{self.tip}_pad_geom", condim=1)
+
+    def reset(self, model, data, rng) -> None:
+        data.qpos[:56] = data.ctrl[:56] = self.q
+        adr = model.joint("weight_z").qposadr[0]
+        data.qpos[adr] = self.pad_radius + self.half + 0.002
+
+
+@pytest.mark.parametrize("mass", [0.05, 0.2])
+def test_resting_mass_reads_weight_on_the_fingertip(mass: float) -> None:
+    task = _MassOnFingertip("right_index", mass)
+    with DexTeleopBimanual(_config(), task=task) as r:
+        hold = dict(zip(JOINT_KEYS, task.q.tolist(), strict=True))
+        for _ in range(45):  # 1.5 s to settle
+            r.send_action(hold)
+        forces, points = r.read_tactile()
+        obs = r.get_observation()
+        kin = RobotKinematics.default()
+        q_now = r.sim.joint_positions()
+        axis = task.distal_axis(kin, q_now)
+        pad_now = kin.frame_pose(q_now, "right_index_pad")[:3, 3]
+    i = FINGERTIPS.index("right_index")
+    weight = mass * 9.81
+    f = forces[i]
+    # A scale under the plate reads its weight; the force on the fingertip points down.
+    assert -f[2] == pytest.approx(weight, rel=0.05)
+    assert np.linalg.norm(f) == pytest.approx(weight, rel=0.05)
+    assert np.degrees(np.arccos(-f[2] / np.linalg.norm(f))) < 12.0
+    # Frictionless contact: the force is along the pad normal, perpendicular to the phalanx
+    # (which the load tilts by a few degrees through the finger's servo compliance).
+    assert abs(np.degrees(np.arcsin(np.dot(f, axis) / np.linalg.norm(f)))) < 2.0
+    # The contact point is on top of the pad, under the plate.
+    assert np.linalg.norm(points[i, :2] - pad_now[:2]) < 0.01
+    assert points[i, 2] > pad_now[2] + 0.5 * task.pad_radius
+    assert obs["right_index.force_z"] == pytest.approx(f[2])
+    others = np.delete(forces, i, axis=0)
+    assert np.abs(others).max() < 1e-9
+
+
+def test_sensor_noise_and_saturation() -> None:
+    task = _MassOnFingertip("left_middle", 0.5)
+    cfg = _config()
+    cfg.tactile.saturation = 2.0
+    with DexTeleopBimanual(cfg, task=task) as r:
+        hold = _hold(r.get_observation())
+        for _ in range(45):
+            r.send_action(hold)
+        forces, _ = r.read_tactile()
+    assert np.linalg.norm(forces[FINGERTIPS.index("left_middle")]) == pytest.approx(2.0)
+    cfg = _config()
+    cfg.tactile.noise_std = 0.05
+    with DexTeleopBimanual(cfg) as r:
+        forces, _ = r.read_tactile()
+    assert 0.01 < forces.std() < 0.1
