@@ -33,5 +33,5 @@ def test_missing_vendor_files_give_a_clear_error(tmp_path, monkeypatch) -> None:
     monkeypatch.delenv("DEXTELEOP_ASSETS_DIR", raising=False)
     with pytest.raises(ModelError, match="DEXTELEOP_ASSETS_DIR"):
         find_assets_dir(None)
-    with pytest.raises(ModelError, match="_sharpa_wave.xml"):
+    with pytest.raises(ModelError, match=r"_sharpa_wave\.xml"):
         find_assets_dir(tmp_path)
