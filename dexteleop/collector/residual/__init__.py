@@ -1,0 +1,69 @@
+"""Tactile residual: contact estimation and the force-balance QP (paper sec. 3.3)."""
+
+from dexteleop.collector.residual.box_qp import BoxQPResult, BoxQPSolver, KKTResidual, kkt_residual
+from dexteleop.collector.residual.contact_jacobians import ContactJacobians
+from dexteleop.collector.residual.contact_state import (
+    ContactEstimate,
+    ContactState,
+    ResidualInputError,
+    TactileReadings,
+    activation_weights,
+    readings_from_observation,
+    resolve_contact_groups,
+)
+from dexteleop.collector.residual.qp_solvers import BOX_QP_SOLVERS, make_box_qp_solver
+from dexteleop.collector.residual.residual_method import (
+    RESIDUAL_METHODS,
+    DexTeleopResidual,
+    ForceTrackingResidual,
+    JointPDResidual,
+    NoResidual,
+    RawResidual,
+    ResidualMethod,
+    make_residual_method,
+)
+from dexteleop.collector.residual.residual_problem import (
+    BoxQP,
+    JointLimits,
+    ResidualProblem,
+    ResidualQP,
+    default_joint_limits,
+)
+from dexteleop.collector.residual.tactile_residual import (
+    ResidualInput,
+    ResidualOutput,
+    TactileResidual,
+)
+
+__all__ = [
+    "BOX_QP_SOLVERS",
+    "RESIDUAL_METHODS",
+    "BoxQP",
+    "BoxQPResult",
+    "BoxQPSolver",
+    "ContactEstimate",
+    "ContactJacobians",
+    "ContactState",
+    "DexTeleopResidual",
+    "ForceTrackingResidual",
+    "JointLimits",
+    "JointPDResidual",
+    "KKTResidual",
+    "NoResidual",
+    "RawResidual",
+    "ResidualInput",
+    "ResidualInputError",
+    "ResidualMethod",
+    "ResidualOutput",
+    "ResidualProblem",
+    "ResidualQP",
+    "TactileReadings",
+    "TactileResidual",
+    "activation_weights",
+    "default_joint_limits",
+    "kkt_residual",
+    "make_box_qp_solver",
+    "make_residual_method",
+    "readings_from_observation",
+    "resolve_contact_groups",
+]

@@ -1,0 +1,193 @@
+"""Parameters of the tactile residual (paper section 3.3, eq. 6-17), SI units throughout.
+
+One dataclass, :class:`ResidualConfig`, draccus-compatible (plain fields with defaults),
+plus named presets in :data:`RESIDUAL_PRESETS`. Names follow the paper's symbols where it
+has them. Cost weights are chosen so that every QP term is a squared length: force and
+torque errors are turned into displacements by the virtual stiffnesses ``K_F``/``K_tau``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from dexteleop.errors import ConfigError
+
+RESIDUAL_METHODS: tuple[str, ...] = ("none", "pd", "force_tracking", "dexteleop")
+QP_SOLVERS: tuple[str, ...] = ("box_qp", "proxsuite")
+CONTACT_GROUPINGS: tuple[str, ...] = ("per_hand", "joint")
+
+
+@dataclass
+class ResidualConfig:
+    """Tactile residual parameters.
+
+    Attributes:
+        method: residual method, one of :data:`RESIDUAL_METHODS`.
+        solver: box-QP backend, one of :data:`QP_SOLVERS`.
+        control_rate_hz: tick rate of the teleoperator [Hz]; sets the slew limit per tick.
+        force_sign: +1 when the tactile forces are the forces the object exerts on the
+            fingertip (what a tactile sensor measures; the paper's convention), -1 when they
+            are the forces the fingertip exerts on the object.
+        f_release: force magnitude at or below which a contact is released [N].
+        f_contact: force magnitude at or above which a contact is established [N].
+        activation_slope: logistic slope ``k`` of the activation weight [1/N]; the midpoint
+            ``m`` is ``(f_release + f_contact) / 2``.
+        f_min, f_max: safe force window per fingertip [N].
+        stiffness: virtual contact stiffness ``K_F`` mapping a fingertip displacement into
+            the object to a force change [N/m].
+        torque_stiffness: ``K_tau`` mapping a torque error to a moment of displacement
+            [N/m]; equal to ``stiffness`` is the consistent choice.
+        lambda_f: weight of the localized force tracking term ``l_F`` [1/m^2].
+        lambda_fb: weight of the net-force balance term [1/m^2].
+        lambda_tb: weight of the net-torque balance term [1/m^4].
+        epsilon_force: deadband on the net force error [N].
+        epsilon_torque: deadband on the net torque error [N m].
+        force_target: target net contact force ``F*`` per contact group, world [N].
+        torque_target: target net torque ``tau*`` about the object centre, world [N m].
+        contact_groups: ``"per_hand"`` (each hand holds its own object) or ``"joint"``
+            (both hands hold one object).
+        nominal_weight_arm, nominal_weight_hand: ``H_0`` diagonal that keeps ``q_final``
+            near the operator's command ``q_tele`` [1/rad^2]; the arm is heavier so that
+            corrections prefer the fingers.
+        smoothness_weight: ``H_0``/``g_0`` term ``||dq - dq_prev||^2`` that smooths the
+            residual over ticks [1/rad^2].
+        slew_scale_arm, slew_scale_hand: fraction of each joint's maximum speed ``v_max``
+            the residual may change per second; ``delta = scale * v_max / control_rate_hz``.
+        pd_kp: joint PD baseline proportional gain [rad/N] per finger flexion joint.
+        pd_kd: joint PD baseline derivative gain [rad s/N].
+        box_qp_max_iter: iteration cap of the own projected-Newton solver.
+        proxsuite_eps_abs: proxsuite absolute tolerance; 1e-8 or tighter (looser returned
+            wrong active sets on this problem).
+    """
+
+    method: str = "dexteleop"
+    solver: str = "box_qp"
+    control_rate_hz: float = 30.0
+    force_sign: float = 1.0
+    f_release: float = 0.2
+    f_contact: float = 0.5
+    activation_slope: float = 40.0
+    f_min: float = 1.0
+    f_max: float = 6.0
+    stiffness: float = 300.0
+    torque_stiffness: float = 300.0
+    lambda_f: float = 1.0e4
+    lambda_fb: float = 2.0e3
+    lambda_tb: float = 2.0e6
+    epsilon_force: float = 0.5
+    epsilon_torque: float = 0.02
+    force_target: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    torque_target: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    contact_groups: str = "per_hand"
+    nominal_weight_arm: float = 100.0
+    nominal_weight_hand: float = 0.1
+    smoothness_weight: float = 0.05
+    slew_scale_arm: float = 0.1
+    slew_scale_hand: float = 0.5
+    pd_kp: float = 0.02
+    pd_kd: float = 0.0005
+    box_qp_max_iter: int = 50
+    proxsuite_eps_abs: float = 1.0e-9
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    @property
+    def dt(self) -> float:
+        """Control period [s]."""
+        return 1.0 / self.control_rate_hz
+
+    @property
+    def activation_midpoint(self) -> float:
+        """Logistic midpoint ``m = (f_release + f_contact) / 2`` [N]."""
+        return 0.5 * (self.f_release + self.f_contact)
+
+    def validate(self) -> None:
+        """Raise :class:`ConfigError` naming the offending field, value and valid range."""
+        if self.method not in RESIDUAL_METHODS:
+            raise ConfigError(
+                f"residual method {self.method!r} is unknown; valid: {', '.join(RESIDUAL_METHODS)}"
+            )
+        if self.solver not in QP_SOLVERS:
+            raise ConfigError(
+                f"QP solver {self.solver!r} is unknown; valid: {', '.join(QP_SOLVERS)}"
+            )
+        if self.contact_groups not in CONTACT_GROUPINGS:
+            raise ConfigError(
+                f"contact_groups {self.contact_groups!r} is unknown; "
+                f"valid: {', '.join(CONTACT_GROUPINGS)}"
+            )
+        if self.force_sign not in (1.0, -1.0):
+            raise ConfigError(f"force_sign is {self.force_sign}; expected +1.0 or -1.0")
+        positive = (
+            "control_rate_hz",
+            "activation_slope",
+            "stiffness",
+            "torque_stiffness",
+            "nominal_weight_arm",
+            "nominal_weight_hand",
+            "proxsuite_eps_abs",
+        )
+        for name in positive:
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ConfigError(f"{name} is {value}; expected a finite value > 0")
+        non_negative = (
+            "f_release",
+            "lambda_f",
+            "lambda_fb",
+            "lambda_tb",
+            "epsilon_force",
+            "epsilon_torque",
+            "smoothness_weight",
+            "slew_scale_arm",
+            "slew_scale_hand",
+            "pd_kp",
+            "pd_kd",
+        )
+        for name in non_negative:
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ConfigError(f"{name} is {value}; expected a finite value >= 0")
+        if not self.f_release < self.f_contact:
+            raise ConfigError(
+                f"f_release={self.f_release} N must be below f_contact={self.f_contact} N "
+                "(the hysteresis band)"
+            )
+        if not self.f_contact <= self.f_min < self.f_max:
+            raise ConfigError(
+                f"force window [{self.f_min}, {self.f_max}] N must satisfy "
+                f"f_contact ({self.f_contact} N) <= f_min < f_max"
+            )
+        if self.proxsuite_eps_abs > 1e-8:
+            raise ConfigError(
+                f"proxsuite_eps_abs is {self.proxsuite_eps_abs}; expected <= 1e-8 "
+                "(looser settings return wrong solutions on this problem)"
+            )
+        if self.box_qp_max_iter < 1:
+            raise ConfigError(f"box_qp_max_iter is {self.box_qp_max_iter}; expected >= 1")
+        for name in ("force_target", "torque_target"):
+            value = tuple(getattr(self, name))
+            if len(value) != 3 or not all(math.isfinite(v) for v in value):
+                raise ConfigError(f"{name} is {value}; expected 3 finite numbers")
+
+
+RESIDUAL_PRESETS: dict[str, ResidualConfig] = {
+    "dexteleop": ResidualConfig(),
+    "force_tracking": ResidualConfig(method="force_tracking"),
+    "pd": ResidualConfig(method="pd"),
+    "none": ResidualConfig(method="none"),
+    "bimanual_object": ResidualConfig(contact_groups="joint"),
+}
+
+
+def residual_preset(name: str, **overrides: object) -> ResidualConfig:
+    """A copy of a named preset with field overrides, e.g. ``residual_preset("pd", pd_kp=0.01)``."""
+    try:
+        base = RESIDUAL_PRESETS[name]
+    except KeyError:
+        raise ConfigError(
+            f"residual preset {name!r} is unknown; valid: {', '.join(RESIDUAL_PRESETS)}"
+        ) from None
+    return replace(base, **overrides)  # type: ignore[arg-type]
