@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# Install the Debian packages the tests use: Chromium + ChromeDriver (headset page tests in a
-# real browser) and the EGL/Mesa libraries MuJoCo renders with. Without root or apt, print
+# Install the Debian packages the tests use: Chromium (the headset page is tested in a real
+# browser, driven by Playwright) and the EGL/Mesa libraries MuJoCo renders with. Without
+# root or apt, print
 # what is missing; the tests that need it then skip with a reason.
 set -euo pipefail
 need=()
 command -v chromium >/dev/null 2>&1 || need+=(chromium)
-command -v chromedriver >/dev/null 2>&1 || need+=(chromium-driver)
 ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1' || need+=(libegl1 libgl1-mesa-dri)
 if [[ ${#need[@]} -eq 0 ]]; then exit 0; fi
 if [[ $(id -u) -eq 0 ]] && command -v apt-get >/dev/null 2>&1; then

@@ -1,0 +1,143 @@
+"""Live hand tracking from a Meta Quest 3 through the project's WebXR page."""
+
+from __future__ import annotations
+
+import io
+import threading
+import time
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dexteleop.collector.tracking.gesture_detector import GestureConfig, GestureDetector
+from dexteleop.collector.tracking.quest.quest_message import (
+    DEFAULT_MAX_MESSAGE_BYTES,
+    FrameMessage,
+    HelloMessage,
+    QuestMessageError,
+    encode_feedback_message,
+    parse_client_message,
+)
+from dexteleop.collector.tracking.quest.quest_server import QuestServer, QuestServerConfig
+from dexteleop.collector.tracking.tracking_frame import TrackingFrame
+from dexteleop.collector.tracking.tracking_source import TrackingSource
+from dexteleop.errors import ConfigError
+from dexteleop.robots.models.sharpa_wave_constants import Side
+
+
+class QuestTrackingSource(TrackingSource):
+    """Frames streamed by the Quest page (xr frame), plus gesture episode events.
+
+    Args:
+        server_config: ports, host and token of the page server.
+        gestures: gesture thresholds; ``None`` disables gestures.
+        lost_timeout_s: tracking is lost after this long without a frame, s.
+        max_message_bytes: page messages above this size are rejected, bytes.
+        image_fps: most head-camera images per second sent to the headset.
+    """
+
+    def __init__(
+        self,
+        server_config: QuestServerConfig | None = None,
+        gestures: GestureConfig | None = GestureConfig(),  # noqa: B008 (frozen, immutable)
+        lost_timeout_s: float = 0.25,
+        max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
+        image_fps: float = 20.0,
+    ) -> None:
+        super().__init__(lost_timeout_s)
+        if not image_fps > 0:
+            raise ConfigError(f"image_fps is {image_fps!r}; expected a positive rate in 1/s")
+        self.server = QuestServer(
+            server_config, self._on_message, self._on_connect, self._on_disconnect
+        )
+        self._gestures = GestureDetector(gestures) if gestures is not None else None
+        self._max_bytes = max_message_bytes
+        self._new = threading.Condition()
+        self._unread = False
+        self._image_period = 1.0 / image_fps
+        self._last_image_t = -np.inf
+        self.hello: HelloMessage | None = None
+        self.connections = 0
+
+    @property
+    def token(self) -> str:
+        return self.server.token
+
+    def connect(self) -> None:
+        self.server.start()
+        super().connect()
+
+    def disconnect(self) -> None:
+        self.server.stop()
+        super().disconnect()
+
+    # -- server thread ---------------------------------------------------------------
+    def _on_connect(self, cid: int) -> None:
+        self.connections += 1
+        self._reset_order()  # a reloaded page starts counting seq from 0 again
+
+    def _on_disconnect(self, cid: int) -> None:
+        pass
+
+    def _on_message(self, data: str | bytes, cid: int) -> None:
+        now, wall = time.monotonic(), time.time()
+        try:
+            msg = parse_client_message(data, self._max_bytes)
+        except QuestMessageError as e:
+            self._reject(e.reason)
+            return
+        if isinstance(msg, HelloMessage):
+            self.hello = msg
+            return
+        assert isinstance(msg, FrameMessage)
+        frame = msg.to_tracking_frame(now, wall)
+        if not self._accept(frame, now):
+            return
+        if self._gestures is not None and (ev := self._gestures.update(frame)) is not None:
+            self._push_event(ev)
+        with self._new:
+            self._unread = True
+            self._new.notify_all()
+
+    # -- TrackingSource --------------------------------------------------------------
+    def read(self, timeout_s: float = 0.0) -> TrackingFrame | None:
+        with self._new:
+            if not self._unread and timeout_s > 0:
+                self._new.wait(timeout_s)
+            if not self._unread:
+                return None
+            self._unread = False
+            return self._latest
+
+    # -- feedback to the headset -----------------------------------------------------
+    def send_feedback(
+        self,
+        forces: dict[Side, NDArray] | None = None,
+        force_max: float = 10.0,
+        recording: bool | None = None,
+        episode: int = 0,
+        message: str = "",
+    ) -> bool:
+        """Per-fingertip force bars (N, thumb..little per hand) and the recording state."""
+        rec = self._gestures.recording if recording is None and self._gestures else bool(recording)
+        return self.server.send(encode_feedback_message(forces, force_max, rec, episode, message))
+
+    def send_image(self, rgb: NDArray[np.uint8], quality: int = 70) -> bool:
+        """The robot's head-camera image (H, W, 3 uint8) as JPEG, at most ``image_fps``.
+
+        Returns ``False`` when skipped (rate limit or no page connected).
+        """
+        now = time.monotonic()
+        if now - self._last_image_t < self._image_period or self.server.num_clients == 0:
+            return False
+        from PIL import Image  # optional at import time; pillow ships with lerobot
+
+        img = np.asarray(rgb)
+        if img.ndim != 3 or img.shape[2] != 3 or img.dtype != np.uint8:
+            raise ConfigError(
+                f"image has shape {img.shape} dtype {img.dtype}; expected (H, W, 3) uint8 RGB"
+            )
+        buf = io.BytesIO()
+        Image.fromarray(img).save(buf, format="JPEG", quality=quality)
+        self._last_image_t = now
+        return self.server.send(buf.getvalue())

@@ -1,0 +1,62 @@
+"""Human and tracker imperfections, fixed up front (never tuned per method)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from dexteleop.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class OperatorImperfections:
+    """What makes scripted frames look like a real operator seen by a Quest 3.
+
+    Attributes:
+        fingertip_noise_m: mean 3D fingertip tracking error, m (published Quest hand
+            tracking error is about 1 cm). Errors grow from the wrist to the tips and
+            are correlated in time.
+        noise_time_constant_s: correlation time of the tracking error, s.
+        wrist_noise_m: std per axis of the whole-hand position error, m.
+        wrist_noise_rad: std of the whole-hand orientation error, rad.
+        jitter_m: std per axis of frame-to-frame white jitter on every joint, m.
+        drop_probability: chance that a sample starts a tracking dropout.
+        drop_mean_frames: mean length of a dropout, samples.
+        latency_s: delay from the motion to the frame's arrival, s.
+        over_closure: closure added while grasping (no haptic feedback: operators
+            squeeze through the object), in closure units (0..1).
+    """
+
+    fingertip_noise_m: float = 0.01
+    noise_time_constant_s: float = 0.25
+    wrist_noise_m: float = 0.003
+    wrist_noise_rad: float = 0.02
+    jitter_m: float = 0.0015
+    drop_probability: float = 0.02
+    drop_mean_frames: float = 3.0
+    latency_s: float = 0.045
+    over_closure: float = 0.15
+
+    def __post_init__(self) -> None:
+        for name in (
+            "fingertip_noise_m",
+            "wrist_noise_m",
+            "wrist_noise_rad",
+            "jitter_m",
+            "latency_s",
+            "over_closure",
+        ):
+            v = getattr(self, name)
+            if not (v >= 0.0):
+                raise ConfigError(f"{name} is {v!r}; expected a number >= 0")
+        if not 0.0 <= self.drop_probability < 1.0:
+            raise ConfigError(f"drop_probability is {self.drop_probability!r}; expected [0, 1)")
+        if not self.noise_time_constant_s > 0 or not self.drop_mean_frames >= 1:
+            raise ConfigError(
+                f"noise_time_constant_s={self.noise_time_constant_s!r} (expected > 0 s), "
+                f"drop_mean_frames={self.drop_mean_frames!r} (expected >= 1)"
+            )
+
+    @classmethod
+    def none(cls) -> OperatorImperfections:
+        """A perfect operator and tracker (for tests and debugging)."""
+        return cls(0.0, 0.25, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0)

@@ -1,0 +1,213 @@
+"""The scripted operator: realistic headset-frame frames from a keyframe script.
+
+The embedded default source in simulation. A script (robot world) is sampled at the
+tracking rate, posed with the human hand model, corrupted by the fixed
+:class:`OperatorImperfections` and converted to the headset frame as a Quest would send
+it (:func:`world_to_xr`). The stream is a function of the seed alone: the random
+generator is consumed sample by sample in order, whoever reads.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dexteleop.collector.tracking.coordinate_frames import OperatorToRobotConfig, world_to_xr
+from dexteleop.collector.tracking.hand_joints import NUM_OPENXR_JOINTS
+from dexteleop.collector.tracking.rotations import (
+    axis_angle_matrix,
+    matrix_to_quat,
+    quat_multiply,
+    quat_to_matrix,
+)
+from dexteleop.collector.tracking.scripted.human_hand_model import GraspParams, HumanHandModel
+from dexteleop.collector.tracking.scripted.operator_imperfections import OperatorImperfections
+from dexteleop.collector.tracking.scripted.operator_script import OperatorScript
+from dexteleop.collector.tracking.tracking_frame import HandFrame, Pose, TrackingFrame
+from dexteleop.collector.tracking.tracking_source import TrackingSource
+from dexteleop.errors import ConfigError
+from dexteleop.robots.models.sharpa_wave_constants import SIDES, Side
+
+# How much of the fingertip error each joint gets, from the wrist (small) to the tips.
+_JOINT_NOISE_SCALE = np.array([0.3, 0.0, 0.35, 0.55, 0.8, 1.0] + [0.3, 0.45, 0.65, 0.85, 1.0] * 4)
+# Mean norm of a 3D isotropic Gaussian is sigma * sqrt(8 / pi).
+_MEAN_NORM_PER_SIGMA = float(np.sqrt(8.0 / np.pi))
+# Head in the headset frame: standing operator, eyes at 1.6 m, looking down at the table.
+HEAD_POSITION_XR = np.array([0.0, 1.6, 0.0])
+HEAD_PITCH_DOWN_RAD = 0.5
+
+
+class ScriptedOperator(TrackingSource):
+    """A simulated operator following an :class:`OperatorScript`.
+
+    Args:
+        script: what to do (robot world).
+        imperfections: tracking and human errors, fixed for the whole run.
+        seed: random seed; the same seed gives the same stream.
+        rate_hz: tracking rate (Quest default 30 Hz), 1/s.
+        operator_to_robot: the headset-to-robot transform used to produce xr frames.
+        hand_scale: size of the operator's hand (1 = average adult).
+        clock: time source for :meth:`read` (s); ``time.monotonic`` by default. Pass the
+            simulator's clock to run in simulated time.
+        loop: restart the script when it ends (for long demos).
+    """
+
+    def __init__(
+        self,
+        script: OperatorScript,
+        imperfections: OperatorImperfections | None = None,
+        seed: int = 0,
+        rate_hz: float = 30.0,
+        operator_to_robot: OperatorToRobotConfig | None = None,
+        hand_scale: float = 1.0,
+        clock: Callable[[], float] | None = None,
+        loop: bool = False,
+        lost_timeout_s: float = 0.25,
+    ) -> None:
+        super().__init__(lost_timeout_s)
+        if not 1.0 <= rate_hz <= 240.0:
+            raise ConfigError(f"rate_hz is {rate_hz!r}; expected 1..240 (Quest: 30, 60 or 90)")
+        self.script = script
+        self.imperfections = imperfections or OperatorImperfections()
+        self.seed = int(seed)
+        self.rate_hz = float(rate_hz)
+        self.operator_to_robot = operator_to_robot or OperatorToRobotConfig()
+        self.model = HumanHandModel(hand_scale)
+        self._clock = clock or time.monotonic
+        self._loop = loop
+        self._t_start: float | None = None
+        self._t_wall0 = 0.0
+        self.reset()
+
+    # -- deterministic generator -------------------------------------------------------
+    def reset(self) -> None:
+        """Rewind to the first sample with a fresh generator from the seed."""
+        self._rng = np.random.default_rng(self.seed)
+        self._k = 0
+        self._drop_left = 0
+        self._noise = {s: np.zeros((NUM_OPENXR_JOINTS, 3)) for s in SIDES}
+        self._wrist_err = {s: np.zeros(6) for s in SIDES}
+        self._pending: TrackingFrame | None = None
+        self._reset_order()
+
+    def _ou(self, x: NDArray, sigma: float | NDArray) -> NDArray:
+        """One Ornstein-Uhlenbeck step keeping the stationary std at ``sigma``."""
+        a = np.exp(-1.0 / (self.rate_hz * self.imperfections.noise_time_constant_s))
+        return a * x + np.sqrt(1.0 - a * a) * sigma * self._rng.standard_normal(x.shape)
+
+    def _hand(self, side: Side, t: float) -> HandFrame:
+        imp = self.imperfections
+        # Draw the noise whether or not the hand is scripted, so both hands' streams stay
+        # aligned with the sample counter.
+        sig = imp.fingertip_noise_m / _MEAN_NORM_PER_SIGMA * _JOINT_NOISE_SCALE[:, None]
+        self._noise[side] = self._ou(self._noise[side], sig)
+        w_sig = np.r_[np.full(3, imp.wrist_noise_m), np.full(3, imp.wrist_noise_rad)]
+        self._wrist_err[side] = self._ou(self._wrist_err[side], w_sig)
+        jitter = imp.jitter_m * self._rng.standard_normal((NUM_OPENXR_JOINTS, 3))
+        sample = self.script.sample(side, t)
+        if sample is None:
+            return HandFrame.untracked(side)
+        wrist, grasp = sample
+        # Over-closure: ramps in with the closure, so an open hand is not affected.
+        extra = imp.over_closure * min(1.0, grasp.closure / 0.2)
+        grasp = GraspParams(grasp.preshape, grasp.closure + extra, grasp.pinch)
+        P, Q, radii = self.model.compute_joints(grasp, side)
+        e = self._wrist_err[side]
+        ang = np.linalg.norm(e[3:])
+        R_err = axis_angle_matrix(e[3:], ang) if ang > 1e-12 else np.eye(3)
+        R = R_err @ quat_to_matrix(wrist.quat_wxyz)
+        pos = P @ R.T + wrist.position + e[:3] + self._noise[side] + jitter
+        q = quat_multiply(np.broadcast_to(matrix_to_quat(R), Q.shape), Q)
+        return HandFrame(side, True, pos, q, np.ones(NUM_OPENXR_JOINTS, bool), radii)
+
+    def _head(self) -> Pose:
+        # Small head sway (about 5 mm), drawn every sample.
+        sway = 0.005 * self._rng.standard_normal(3)
+        R = axis_angle_matrix(np.array([1.0, 0.0, 0.0]), -HEAD_PITCH_DOWN_RAD)
+        return Pose(HEAD_POSITION_XR + sway, matrix_to_quat(R))
+
+    def next_sample(self) -> tuple[float, TrackingFrame | None]:
+        """Advance one sample: ``(script time s, frame or None if dropped)``.
+
+        Frame times are relative to the stream start: ``t_monotonic`` is the script time
+        plus the latency (when the frame arrives); ``read`` adds the clock origin.
+        """
+        imp = self.imperfections
+        k = self._k
+        self._k += 1
+        t = k / self.rate_hz
+        t_script = t % self.script.duration if self._loop and self.script.duration > 0 else t
+        head = self._head()
+        hands = {s: self._hand(s, t_script) for s in SIDES}
+        drop_roll = self._rng.random()
+        drop_len = self._rng.geometric(1.0 / imp.drop_mean_frames)
+        if self._drop_left > 0:
+            self._drop_left -= 1
+            return t, None
+        if drop_roll < imp.drop_probability:
+            self._drop_left = drop_len - 1
+            return t, None
+        world = TrackingFrame(
+            t + imp.latency_s,
+            self._t_wall0 + t + imp.latency_s,
+            Pose(np.zeros(3), np.array([1.0, 0, 0, 0])),
+            hands["left"],
+            hands["right"],
+            "world",
+            k,
+        )
+        # Head is generated in the headset frame; hands go through the one conversion.
+        xr = world_to_xr(world, self.operator_to_robot)
+        return t, xr.replace(head=head)
+
+    def frames(self, duration_s: float | None = None) -> Iterator[TrackingFrame]:
+        """All delivered frames from the current sample on, as fast as possible.
+
+        Stops after ``duration_s`` s of script time (the script's duration when omitted).
+        """
+        end = self.script.duration if duration_s is None else duration_s
+        while self._k / self.rate_hz <= end + 1e-9:
+            _, f = self.next_sample()
+            if f is not None:
+                yield f
+
+    # -- TrackingSource --------------------------------------------------------------
+    def connect(self) -> None:
+        self._t_start = self._clock()
+        self._t_wall0 = time.time()
+        self.reset()
+        super().connect()
+
+    def read(self, timeout_s: float = 0.0) -> TrackingFrame | None:
+        """The newest frame that has arrived by ``clock()`` (latency included).
+
+        ``timeout_s`` is ignored: the scripted stream never blocks.
+        """
+        if self._t_start is None:
+            self.connect()
+        assert self._t_start is not None
+        now = self._clock() - self._t_start
+        newest = None
+        while True:
+            if self._pending is None:
+                t, f = self.next_sample()
+                if f is None:
+                    if t + self.imperfections.latency_s > now:
+                        break
+                    continue
+                self._pending = f
+            if self._pending.t_monotonic > now:
+                break
+            f, self._pending = self._pending, None
+            newest = f.replace(t_monotonic=f.t_monotonic + self._t_start)
+        if newest is None:
+            self._watchdog.check(self._clock())
+            return None
+        self._accept(newest, self._clock())
+        return newest
+
+    def _now(self) -> float:
+        return self._clock()

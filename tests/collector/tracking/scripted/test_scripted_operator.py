@@ -1,0 +1,179 @@
+"""Hand model, scripts and the scripted operator's imperfections and determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dexteleop.collector.tracking import OperatorToRobotConfig, xr_to_world
+from dexteleop.collector.tracking.rotations import quat_to_matrix
+from dexteleop.collector.tracking.scripted import (
+    GraspParams,
+    HumanHandModel,
+    OperatorImperfections,
+    ScriptedOperator,
+    ball_assembly_script,
+    stir_in_cup_script,
+)
+from dexteleop.errors import ConfigError
+
+BALL, R_BALL, HOLDER = np.array([0.35, -0.1, 0.78]), 0.03, np.array([0.4, 0.15, 0.82])
+MODEL = HumanHandModel()
+
+
+def _ball_script():
+    return ball_assembly_script(BALL, R_BALL, HOLDER)
+
+
+def test_hand_model_has_adult_size_and_openxr_frames():
+    P, Q, r = MODEL.compute_joints(GraspParams())
+    hand_length = np.linalg.norm(P[15] - P[1])  # wrist to middle tip, flat hand
+    assert 0.17 < hand_length < 0.20
+    breadth = np.linalg.norm(P[7] - P[22]) + r[7] + r[22]  # across the knuckles, skin to skin
+    assert 0.06 < breadth < 0.09
+    R = quat_to_matrix(Q)
+    # -Z of every finger joint frame points along the bone to the next joint.
+    for base in (6, 11, 16, 21):
+        for j in range(base, base + 4):
+            bone = (P[j + 1] - P[j]) / np.linalg.norm(P[j + 1] - P[j])
+            assert bone @ -R[j][:, 2] > 0.999
+    assert np.allclose(np.linalg.det(R), 1.0)
+
+
+def test_closure_curls_fingers_towards_palm_and_pinch_touches():
+    open_tips = MODEL.fingertips(GraspParams(1.0, 0.0, 0.0))
+    fist_tips = MODEL.fingertips(GraspParams(1.0, 1.0, 0.0))
+    P, _, _ = MODEL.compute_joints(GraspParams(1.0, 0.0, 0.0))
+    d_open = np.linalg.norm(open_tips[1:] - P[0], axis=1)
+    d_fist = np.linalg.norm(fist_tips[1:] - P[0], axis=1)
+    assert np.all(d_fist < d_open - 0.03)
+    pinch = MODEL.fingertips(GraspParams(0.3, 0.0, 1.0))
+    assert np.linalg.norm(pinch[0] - pinch[1]) < 0.012
+    # Bigger balls need less closure.
+    assert (
+        MODEL.closure_for_ball(0.02) > MODEL.closure_for_ball(0.03) > MODEL.closure_for_ball(0.045)
+    )
+
+
+def test_left_hand_mirrors_right():
+    g = GraspParams(0.6, 0.4, 0.2)
+    Pr, _, _ = MODEL.compute_joints(g, "right")
+    Pl, Ql, _ = MODEL.compute_joints(g, "left")
+    np.testing.assert_allclose(Pl, Pr * [-1, 1, 1])
+    assert np.allclose(np.linalg.det(quat_to_matrix(Ql)), 1.0)
+
+
+def _streams_equal(a, b) -> bool:
+    return len(a) == len(b) and all(
+        x.seq == y.seq and np.array_equal(x.right.joint_positions, y.right.joint_positions)
+        for x, y in zip(a, b, strict=True)
+    )
+
+
+def test_same_seed_same_stream_different_seed_different():
+    s = _ball_script()
+    a = list(ScriptedOperator(s, seed=7).frames(2.0))
+    b = list(ScriptedOperator(s, seed=7).frames(2.0))
+    c = list(ScriptedOperator(s, seed=8).frames(2.0))
+    assert _streams_equal(a, b)
+    assert not _streams_equal(a, c)
+
+
+def test_imperfections_match_their_parameters():
+    s = _ball_script()
+    imp = OperatorImperfections(drop_probability=0.05, latency_s=0.05)
+    noisy = ScriptedOperator(s, imp, seed=1, rate_hz=30.0)
+    clean = {f.seq: f for f in ScriptedOperator(s, OperatorImperfections.none()).frames()}
+    got = list(noisy.frames())
+    n_samples = int(s.duration * 30) + 1
+    # Dropped frames: some, and about the configured fraction (bursts of ~3 samples).
+    dropped = 1 - len(got) / n_samples
+    assert 0.03 < dropped < 0.35
+    err = [
+        np.linalg.norm(
+            f.right.fingertip_positions - clean[f.seq].right.fingertip_positions, axis=1
+        ).mean()
+        for f in got
+    ]
+    assert 0.006 < np.mean(err) < 0.016  # near the configured 1 cm
+    # Latency: a frame arrives latency_s after the motion it shows.
+    f = got[10]
+    assert np.isclose(f.t_monotonic, f.seq / 30 + 0.05)
+
+
+def test_over_closure_squeezes_through_the_ball():
+    s = _ball_script()
+    cfg = OperatorToRobotConfig()
+    t_hold = 5.0
+    k = int(t_hold * 30)
+
+    def tips_to_ball(imp):
+        f = next(f for f in ScriptedOperator(s, imp).frames(t_hold) if f.seq == k)
+        w = xr_to_world(f, cfg)
+        return np.linalg.norm(w.right.fingertip_positions[1:] - BALL, axis=1).mean()
+
+    exact = tips_to_ball(OperatorImperfections.none())
+    squeezed = tips_to_ball(OperatorImperfections(0, 0.25, 0, 0, 0, 0, 1, 0, over_closure=0.15))
+    assert abs(exact - R_BALL) < 0.012  # fingertips on the ball surface
+    assert squeezed < exact - 0.005  # inside the ball
+
+
+def test_ball_script_phases_in_world_frame():
+    s = _ball_script()
+    cfg = OperatorToRobotConfig()
+    frames = {
+        f.seq: xr_to_world(f, cfg)
+        for f in ScriptedOperator(s, OperatorImperfections.none()).frames()
+    }
+    palm = lambda t: frames[round(t * 30)].right.joint_positions[0]  # noqa: E731
+    np.testing.assert_allclose(palm(5.0)[:2], BALL[:2], atol=0.01)  # over the ball, held
+    assert palm(5.0)[2] == pytest.approx(BALL[2] + R_BALL + 0.012, abs=0.01)
+    assert palm(6.1)[2] > palm(5.0)[2] + 0.08  # lifted
+    np.testing.assert_allclose(palm(8.8)[:2], HOLDER[:2], atol=0.01)  # placed
+    # Head near 1.6 m in the headset frame; left hand idles but is tracked.
+    f = next(iter(ScriptedOperator(s, OperatorImperfections.none()).frames(0.1)))
+    assert f.frame_id == "xr" and abs(f.head.position[1] - 1.6) < 0.03 and f.left.tracked
+
+
+def test_stir_script_circles_inside_the_cup():
+    cup, spoon = np.array([0.45, 0.1, 0.75]), np.array([0.35, -0.15, 0.77])
+    s = stir_in_cup_script(cup, spoon, loops=2)
+    cfg = OperatorToRobotConfig()
+    frames = [
+        xr_to_world(f, cfg) for f in ScriptedOperator(s, OperatorImperfections.none()).frames()
+    ]
+    stir = [f for f in frames if s.label_at("right", f.seq / 30) == "stir"]
+    pinch_pts = np.array(
+        [0.5 * (f.right.joint_positions[5] + f.right.joint_positions[10]) for f in stir]
+    )
+    r = np.linalg.norm(pinch_pts[:, :2] - cup[:2], axis=1)
+    assert len(stir) > 30 and np.all(r < 0.03) and np.ptp(pinch_pts[:, 0]) > 0.03
+    # Meanwhile the left palm stays beside the cup.
+    left_palm = np.array([f.left.joint_positions[0] for f in stir])
+    assert np.all(np.linalg.norm(left_palm[:, :2] - cup[:2], axis=1) < 0.1)
+
+
+def test_read_paces_frames_with_the_given_clock():
+    now = [0.0]
+    op = ScriptedOperator(
+        _ball_script(), OperatorImperfections(drop_probability=0.0), clock=lambda: now[0]
+    )
+    op.connect()
+    assert op.read() is None  # the first frame arrives after the latency
+    now[0] = 1.0
+    f = op.read()
+    assert f is not None and f.seq == 28  # newest sample with t + 45 ms <= 1 s
+    assert op.read() is None
+    assert not op.status().lost
+    now[0] = 2.0
+    assert op.status().lost  # no read for 1 s: the stream looks stale
+    assert op.read().seq == 58 and not op.status().lost
+
+
+def test_bad_config_is_refused_with_names():
+    with pytest.raises(ConfigError, match="drop_probability"):
+        OperatorImperfections(drop_probability=1.5)
+    with pytest.raises(ConfigError, match="ball_position"):
+        ball_assembly_script((0, 0), 0.03, HOLDER)
+    with pytest.raises(ConfigError, match="rate_hz"):
+        ScriptedOperator(_ball_script(), rate_hz=0.0)

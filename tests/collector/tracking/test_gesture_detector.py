@@ -1,0 +1,60 @@
+"""Episode gestures from the hand model: palm towards the face + held pinch."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dexteleop.collector.tracking import (
+    EpisodeEventKind,
+    GestureConfig,
+    GestureDetector,
+    HandFrame,
+    Pose,
+    TrackingFrame,
+)
+from dexteleop.collector.tracking.rotations import matrix_to_quat, quat_multiply
+from dexteleop.collector.tracking.scripted import GraspParams, HumanHandModel
+
+MODEL = HumanHandModel()
+HEAD = Pose(np.array([0.0, 1.6, 0.0]), np.array([1.0, 0, 0, 0]))
+
+
+def _hand(grasp: GraspParams, palm_to_face: bool) -> HandFrame:
+    P, Q, r = MODEL.compute_joints(grasp, "left")
+    if palm_to_face:
+        # Wrist frame: fingers up (+Y_xr), palm normal (-Y_wrist) towards +Z_xr (the face).
+        R = np.column_stack([[-1.0, 0, 0], [0, 0, -1.0], [0, -1.0, 0]])
+        pos = np.array([-0.1, 1.4, -0.35])
+    else:
+        R = np.eye(3)  # palm down, fingers forward
+        pos = np.array([-0.1, 1.2, -0.4])
+    q = quat_multiply(np.broadcast_to(matrix_to_quat(R), Q.shape), Q)
+    return HandFrame("left", True, P @ R.T + pos, q, np.ones(26, bool), r)
+
+
+def _frames(hand: HandFrame, t0: float, dur: float, seq0: int = 0):
+    right = HandFrame.untracked("right")
+    return [
+        TrackingFrame(t0 + k / 30, t0 + k / 30, HEAD, hand, right, "xr", seq0 + k)
+        for k in range(int(dur * 30))
+    ]
+
+
+def _run(det, frames):
+    return [e.kind for f in frames if (e := det.update(f)) is not None]
+
+
+def test_hand_model_pinch_is_detected_only_with_palm_to_face():
+    det = GestureDetector(GestureConfig(hold_s=0.5))
+    pinch_down = _hand(GraspParams(0.3, 0.0, 1.0), palm_to_face=False)
+    assert _run(det, _frames(pinch_down, 0.0, 2.0)) == []
+    pinch_face = _hand(GraspParams(0.3, 0.0, 1.0), palm_to_face=True)
+    open_face = _hand(GraspParams(0.0, 0.0, 0.0), palm_to_face=True)
+    # Short pinch: nothing. Held pinch: exactly one START, then release + hold: STOP.
+    assert _run(det, _frames(pinch_face, 3.0, 0.3)) == []
+    assert _run(det, _frames(open_face, 3.3, 0.2)) == []
+    assert _run(det, _frames(pinch_face, 4.0, 2.0)) == [EpisodeEventKind.START]
+    assert det.recording
+    assert _run(det, _frames(open_face, 6.0, 0.3)) == []
+    assert _run(det, _frames(pinch_face, 7.0, 1.0)) == [EpisodeEventKind.STOP]
+    assert not det.recording

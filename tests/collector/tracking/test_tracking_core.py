@@ -1,0 +1,168 @@
+"""Joint orders, frame conversion, watchdog and the source's rejection bookkeeping."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dexteleop.collector.tracking import (
+    OPENXR_JOINT_NAMES,
+    WEBXR_JOINT_NAMES,
+    HandFrame,
+    OperatorToRobotConfig,
+    Pose,
+    TrackingFrame,
+    TrackingSource,
+    TrackingWatchdog,
+    openxr_to_webxr,
+    webxr_to_openxr,
+    world_to_xr,
+    xr_to_world,
+)
+from dexteleop.collector.tracking.rotations import matrix_to_quat, quat_to_matrix
+from dexteleop.errors import ConfigError, TrackingError
+
+
+def _random_quats(rng, n):
+    q = rng.standard_normal((n, 4))
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def _frame(rng, seq=0, t=0.0, frame_id="xr") -> TrackingFrame:
+    hands = {
+        s: HandFrame(
+            s,
+            True,
+            rng.standard_normal((26, 3)),
+            _random_quats(rng, 26),
+            np.ones(26, bool),
+            np.full(26, 0.01),
+        )
+        for s in ("left", "right")
+    }
+    head = Pose(np.array([0.0, 1.6, 0.0]), np.array([1.0, 0, 0, 0]))
+    return TrackingFrame(t, 1e9 + t, head, hands["left"], hands["right"], frame_id, seq)
+
+
+def test_joint_orders_follow_openxr_and_webxr():
+    assert len(OPENXR_JOINT_NAMES) == 26 and len(WEBXR_JOINT_NAMES) == 25
+    assert OPENXR_JOINT_NAMES[:2] == ("palm", "wrist")
+    assert OPENXR_JOINT_NAMES[5] == "thumb_tip" and OPENXR_JOINT_NAMES[25] == "little_tip"
+    assert WEBXR_JOINT_NAMES[0] == "wrist" and WEBXR_JOINT_NAMES[24] == "pinky-finger-tip"
+    # WebXR index = OpenXR index - 1, joint by joint.
+    for i, name in enumerate(WEBXR_JOINT_NAMES):
+        ox = OPENXR_JOINT_NAMES[i + 1]
+        assert ox.split("_")[-1] in name.replace("phalanx-", "")
+
+
+def test_webxr_openxr_round_trip_and_palm_estimate():
+    rng = np.random.default_rng(0)
+    p, q = rng.standard_normal((25, 3)), _random_quats(rng, 25)
+    valid = np.ones(25, bool)
+    valid[11] = False  # middle proximal (WebXR 11 = OpenXR 12)
+    P, Q, V = webxr_to_openxr(p, q, valid)
+    assert P.shape == (26, 3) and Q.shape == (26, 4)
+    np.testing.assert_allclose(P[0], 0.5 * (p[10] + p[11]))
+    assert not V[0] and not V[12] and V[1:].sum() == 24
+    p2, q2, v2 = openxr_to_webxr(P, Q, V)
+    np.testing.assert_array_equal(p2, p)
+    np.testing.assert_array_equal(q2, q)
+    np.testing.assert_array_equal(v2, valid)
+    with pytest.raises(TrackingError, match=r"shape \(24, 3\), expected \(25, 3\)"):
+        webxr_to_openxr(p[:24], q)
+
+
+def test_default_operator_to_robot_transform():
+    T = OperatorToRobotConfig().T_world_xr()
+    R = T[:3, :3]
+    assert np.isclose(np.linalg.det(R), 1.0)
+    # world X = -Z_xr, Y = -X_xr, Z = Y_xr
+    np.testing.assert_allclose(R @ [0, 0, -1], [1, 0, 0])
+    np.testing.assert_allclose(R @ [-1, 0, 0], [0, 1, 0])
+    np.testing.assert_allclose(R @ [0, 1, 0], [0, 0, 1])
+    # A hand 0.45 m in front of and 0.35 m below a 1.6 m head.
+    hand_xr = np.array([0.0, 1.6 - 0.35, -0.45, 1.0])
+    np.testing.assert_allclose((T @ hand_xr)[:3], [0.25, 0.0, 1.0], atol=1e-9)
+
+
+def test_frame_conversion_round_trip_moves_poses_rigidly():
+    rng = np.random.default_rng(1)
+    cfg = OperatorToRobotConfig(translation=(0.1, -0.2, 0.3), yaw=0.4)
+    f = _frame(rng)
+    w = xr_to_world(f, cfg)
+    assert w.frame_id == "world"
+    # Rigid: distances between joints are preserved.
+    d_xr = np.linalg.norm(f.right.joint_positions[5] - f.right.joint_positions[10])
+    d_w = np.linalg.norm(w.right.joint_positions[5] - w.right.joint_positions[10])
+    assert np.isclose(d_xr, d_w)
+    # Orientation: R_world_joint = R_world_xr @ R_xr_joint.
+    Rw = cfg.T_world_xr()[:3, :3]
+    np.testing.assert_allclose(
+        quat_to_matrix(w.left.joint_quats_wxyz[3]),
+        Rw @ quat_to_matrix(f.left.joint_quats_wxyz[3]),
+        atol=1e-12,
+    )
+    back = world_to_xr(w, cfg)
+    np.testing.assert_allclose(back.left.joint_positions, f.left.joint_positions, atol=1e-12)
+    np.testing.assert_allclose(back.head.position, f.head.position, atol=1e-12)
+    with pytest.raises(TrackingError, match="expects 'xr'"):
+        xr_to_world(w, cfg)
+    with pytest.raises(ConfigError):
+        OperatorToRobotConfig(translation=(0.0, float("nan"), 0.0))
+
+
+def test_quaternion_matrix_round_trip():
+    rng = np.random.default_rng(2)
+    q = _random_quats(rng, 50)
+    q[q[:, 0] < 0] *= -1
+    np.testing.assert_allclose(matrix_to_quat(quat_to_matrix(q)), q, atol=1e-12)
+
+
+class _ListSource(TrackingSource):
+    def __init__(self):
+        super().__init__(lost_timeout_s=0.5)
+        self.now = 0.0
+
+    def _now(self):
+        return self.now
+
+    def read(self, timeout_s=0.0):
+        return self._latest
+
+    def push(self, frame):
+        return self._accept(frame)
+
+
+def test_source_rejects_non_finite_and_out_of_order_and_counts():
+    rng = np.random.default_rng(3)
+    src = _ListSource()
+    assert src.push(_frame(rng, seq=1, t=1.0))
+    bad = _frame(rng, seq=2, t=1.1)
+    bad.right.joint_positions[4, 1] = np.nan
+    assert not src.push(bad)
+    assert not src.push(_frame(rng, seq=1, t=1.2))  # seq not increasing
+    assert not src.push(_frame(rng, seq=5, t=0.5))  # time going back
+    assert src.push(_frame(rng, seq=6, t=1.3))
+    st = src.status()
+    assert st.frames_accepted == 2
+    assert st.rejected["non_finite"] == 1 and st.rejected["out_of_order"] == 2
+    assert src.latest.seq == 6
+
+
+def test_watchdog_reports_lost_and_recovered():
+    rng = np.random.default_rng(4)
+    wd = TrackingWatchdog(timeout_s=0.2)
+    assert wd.check(0.0)  # nothing yet
+    f = _frame(rng)
+    wd.feed(0.0, f)
+    assert not wd.check(0.1)
+    assert wd.check(0.35) and wd.lost_count == 1
+    wd.feed(0.4, f)
+    assert not wd.check(0.45) and wd.recovered_count == 1
+    # A frame without usable hands keeps the stream alive but loses the hands.
+    g = f.replace(left=HandFrame.untracked("left"))
+    wd.feed(0.5, g)
+    wd.feed(0.8, g)
+    assert not wd.check(0.85) and wd.hand_lost(0.85, "left") and not wd.hand_lost(0.85, "right")
+    with pytest.raises(ConfigError):
+        TrackingWatchdog(0.0)

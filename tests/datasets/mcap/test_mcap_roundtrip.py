@@ -1,0 +1,172 @@
+"""MCAP record and replay: exact round trip, seeking, pacing, damaged files."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from dexteleop.collector.tracking import EpisodeEvent, EpisodeEventKind
+from dexteleop.collector.tracking.scripted import ScriptedOperator, ball_assembly_script
+from dexteleop.datasets.mcap import (
+    EVENT_TOPIC,
+    HAND_TOPICS,
+    HEAD_TOPIC,
+    McapReplaySource,
+    McapStreamReader,
+    McapStreamWriter,
+    record_source,
+)
+from dexteleop.errors import RecordingError
+
+
+@pytest.fixture(scope="module")
+def frames():
+    s = ball_assembly_script((0.35, -0.1, 0.78), 0.03, (0.4, 0.15, 0.82))
+    out = list(ScriptedOperator(s, seed=2).frames(4.0))
+    # Give them real wall times, and one untracked hand, as a live stream would have.
+    out = [f.replace(t_wall=1.7e9 + f.t_monotonic) for f in out]
+    out[3] = out[3].replace(left=type(out[3].left).untracked("left"))
+    return out
+
+
+def _write(path, frames, events=(), **kw):
+    with McapStreamWriter(path, **kw) as w:
+        ev = list(events)
+        for f in frames:
+            while ev and ev[0].t_monotonic <= f.t_monotonic:
+                w.write_event(ev.pop(0))
+            w.write_frame(f)
+    return path
+
+
+def _same(a, b):
+    assert a.seq == b.seq and a.t_monotonic == b.t_monotonic and a.t_wall == b.t_wall
+    assert a.frame_id == b.frame_id
+    np.testing.assert_array_equal(a.head.position, b.head.position)
+    for s in ("left", "right"):
+        ha, hb = a.hand(s), b.hand(s)
+        assert ha.tracked == hb.tracked
+        np.testing.assert_array_equal(ha.joint_positions, hb.joint_positions)
+        np.testing.assert_array_equal(ha.joint_quats_wxyz, hb.joint_quats_wxyz)
+        np.testing.assert_array_equal(ha.joint_valid, hb.joint_valid)
+
+
+def test_round_trip_is_exact_and_keeps_events(tmp_path, frames):
+    events = [
+        EpisodeEvent(EpisodeEventKind.START, frames[5].t_monotonic, 1.7e9, "gesture"),
+        EpisodeEvent(EpisodeEventKind.STOP, frames[50].t_monotonic, 1.7e9 + 1, "gesture"),
+    ]
+    path = _write(tmp_path / "a.mcap", frames, events)
+    items = list(McapStreamReader(path).items())
+    got = [i for i in items if not isinstance(i, EpisodeEvent)]
+    evs = [i for i in items if isinstance(i, EpisodeEvent)]
+    assert len(got) == len(frames)
+    for a, b in zip(frames, got, strict=True):
+        _same(a, b)
+    assert [e.kind for e in evs] == [EpisodeEventKind.START, EpisodeEventKind.STOP]
+
+
+def test_file_is_standard_mcap_with_json_schemas(tmp_path, frames):
+    path = _write(
+        tmp_path / "b.mcap", frames[:10], [EpisodeEvent("start", frames[0].t_monotonic, 1.7e9)]
+    )
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        topics = {c.topic: c for c in summary.channels.values()}
+        assert set(topics) == {HEAD_TOPIC, EVENT_TOPIC, *HAND_TOPICS.values()}
+        for c in topics.values():
+            schema = summary.schemas[c.schema_id]
+            assert c.message_encoding == "json" and schema.encoding == "jsonschema"
+            assert json.loads(schema.data)["type"] == "object"
+        assert summary.schemas[topics[HEAD_TOPIC].schema_id].name == "foxglove.PoseInFrame"
+        times = [m.log_time for _, _, m in reader.iter_messages(log_time_order=False)]
+    assert times == sorted(times)
+    assert summary.statistics.message_count == 10 * 3 + 1
+
+
+def test_seek_and_paced_replay(tmp_path, frames):
+    path = _write(tmp_path / "c.mcap", frames, chunk_size=4096)
+    fast = McapReplaySource(path, speed=None)
+    fast.seek(2.0)
+    first = fast.read()
+    t0 = frames[0].t_monotonic
+    assert first.t_monotonic - t0 == pytest.approx(2.0, abs=0.05)
+    assert first.t_monotonic - t0 >= 2.0 - 1e-6
+
+    now = [100.0]
+    paced = McapReplaySource(path, speed=2.0, clock=lambda: now[0])
+    paced.connect()
+    a = paced.read()
+    assert a.seq == frames[0].seq
+    now[0] += 0.5  # 0.5 s at 2x = 1 s of recording
+    b = paced.read()
+    assert b.t_monotonic - a.t_monotonic == pytest.approx(1.0, abs=0.05)
+    assert b.t_monotonic - a.t_monotonic <= 1.0 + 1e-9
+    assert paced.read() is None  # nothing due yet
+    assert paced.status().frames_accepted == 2
+
+
+@pytest.mark.parametrize("damage", ["truncate", "flip"])
+def test_damaged_file_names_where_it_broke_and_prefix_replays(tmp_path, frames, damage):
+    path = _write(tmp_path / "d.mcap", frames, chunk_size=8192)
+    data = bytearray(path.read_bytes())
+    cut = len(data) // 2
+    if damage == "truncate":
+        data = data[:cut]
+    else:
+        data[cut : cut + 64] = bytes(64)  # zeroed bytes inside a chunk
+    path.write_bytes(bytes(data))
+
+    reader = McapStreamReader(path)
+    got = []
+    with pytest.raises(RecordingError, match=r"byte offset \d+") as e:
+        for f in reader.frames():
+            got.append(f)
+    assert "truncated or corrupt" in str(e.value) and str(path) in str(e.value)
+    assert 0 < len(got) < len(frames)
+    for a, b in zip(frames, got, strict=False):
+        _same(a, b)
+
+    src = McapReplaySource(path, speed=None)
+    n = 0
+    with src:
+        while src.read() is not None:
+            n += 1
+    assert n == len(got) and src.finished and isinstance(src.error, RecordingError)
+
+
+def test_garbage_file_is_a_clear_error(tmp_path):
+    p = tmp_path / "g.mcap"
+    p.write_bytes(b"not an mcap file at all")
+    with pytest.raises(RecordingError, match="byte offset 0"):
+        list(McapStreamReader(p).messages())
+    with pytest.raises(RecordingError, match="does not exist"):
+        McapStreamReader(tmp_path / "missing.mcap")
+
+
+def test_record_any_source_then_replay(tmp_path, frames):
+    src_path = _write(tmp_path / "src.mcap", frames[:40])
+    n = record_source(McapReplaySource(src_path, speed=None), tmp_path / "copy.mcap")
+    assert n == 40
+    for a, b in zip(frames[:40], McapStreamReader(tmp_path / "copy.mcap").frames(), strict=True):
+        _same(a, b)
+
+
+def test_extra_channels_for_the_recorder(tmp_path, frames):
+    schema = {
+        "title": "dexteleop.FingertipForces",
+        "type": "object",
+        "properties": {"forces": {"type": "array", "items": {"type": "number"}}},
+    }
+    with McapStreamWriter(tmp_path / "e.mcap") as w:
+        w.add_channel("/tactile/forces", schema)
+        w.write_frame(frames[0])
+        w.write("/tactile/forces", {"forces": [0.5] * 10}, frames[0].t_monotonic, 1.7e9)
+        with pytest.raises(RecordingError, match="not registered"):
+            w.write("/nope", {}, 0.0, 0.0)
+    msgs = list(McapStreamReader(tmp_path / "e.mcap").messages(topics={"/tactile/forces"}))
+    assert [m.data["forces"][0] for m in msgs] == [0.5]
