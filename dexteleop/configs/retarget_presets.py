@@ -1,0 +1,153 @@
+"""Named hand-retargeting presets: the target vectors and the cost parameters (paper eq. 2-5).
+
+A preset is side-agnostic: human keypoints are OpenXR joint names (the same for both
+hands) and robot keypoints are unprefixed Sharpa Wave names (``"hand_C_MC"`` palm
+origin, ``"palm"`` site, ``"<finger>_fingertip"``, or a body such as ``"index_MP"``), so
+the left hand uses the same preset with its mirrored model.
+
+Distances are robot-scale metres: human vectors are multiplied by the operator's hand
+scale before they are compared with these thresholds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from dexteleop.errors import ConfigError
+
+_ROBOT_FINGERS = ("thumb", "index", "middle", "ring", "pinky")
+_HUMAN_FINGERS = ("thumb", "index", "middle", "ring", "little")
+
+
+@dataclass(frozen=True)
+class TargetVector:
+    """One vector ``p_task - p_origin``, on the human hand and on the robot hand.
+
+    Attributes:
+        human_origin, human_task: OpenXR joint names.
+        robot_origin, robot_task: robot hand keypoint names.
+        weight: nominal weight ``w_normal`` of this vector.
+        project: whether project-and-escape applies (tip-to-tip pinch pairs).
+        contact_distance: ``d_k``, robot vector length commanded while projected, m.
+    """
+
+    human_origin: str
+    human_task: str
+    robot_origin: str
+    robot_task: str
+    weight: float = 1.0
+    project: bool = False
+    contact_distance: float = 0.0
+
+
+@dataclass(frozen=True)
+class RetargetPreset:
+    """Target vectors and cost parameters of the DexPilot-style hand retargeter.
+
+    Attributes:
+        name: preset name.
+        vectors: the K target vectors.
+        huber_delta: Huber transition ``delta`` on the vector error norm, m.
+        reg_lambda: ``lambda`` on ``||q - q_last||^2``, cost units per rad^2.
+        d_project: a projected pair engages below this human (scaled) length, m.
+        d_escape: and is released above this length, m (> d_project: the hysteresis band).
+        w_high: weight of a projected pair.
+        max_iter: solver iteration cap per frame.
+        tol: step size [rad, inf-norm] at which the solver stops.
+        ftol: relative cost decrease per iteration at which the solver stops.
+    """
+
+    name: str
+    vectors: tuple[TargetVector, ...]
+    huber_delta: float = 0.02
+    reg_lambda: float = 3e-5
+    d_project: float = 0.03
+    d_escape: float = 0.05
+    w_high: float = 50.0
+    max_iter: int = 20
+    tol: float = 1e-3
+    ftol: float = 1e-4
+
+    def __post_init__(self) -> None:
+        if not self.vectors:
+            raise ConfigError(f"preset {self.name!r} has no target vectors; expected at least one")
+        for key in ("huber_delta", "d_project", "d_escape", "w_high", "tol", "ftol"):
+            if not getattr(self, key) > 0:
+                raise ConfigError(
+                    f"preset {self.name!r}: {key} is {getattr(self, key)!r}; expected > 0"
+                )
+        if self.reg_lambda < 0:
+            raise ConfigError(
+                f"preset {self.name!r}: reg_lambda is {self.reg_lambda}; expected >= 0"
+            )
+        if self.d_escape <= self.d_project:
+            raise ConfigError(
+                f"preset {self.name!r}: d_escape ({self.d_escape} m) must exceed d_project "
+                f"({self.d_project} m) for hysteresis"
+            )
+        if self.max_iter < 1:
+            raise ConfigError(f"preset {self.name!r}: max_iter is {self.max_iter}; expected >= 1")
+
+    def with_options(self, **changes: object) -> RetargetPreset:
+        """A copy with some fields changed (for example ``reg_lambda=0``)."""
+        return replace(self, **changes)
+
+
+def _tip_vectors(pinch_distance: float) -> tuple[TargetVector, ...]:
+    """Wrist-to-tip (5) and tip-to-tip (10) vectors; the 4 thumb pairs project."""
+    out = [
+        TargetVector("wrist", f"{h}_tip", "hand_C_MC", f"{r}_fingertip")
+        for h, r in zip(_HUMAN_FINGERS, _ROBOT_FINGERS, strict=True)
+    ]
+    for i in range(5):
+        for j in range(i + 1, 5):
+            out.append(
+                TargetVector(
+                    f"{_HUMAN_FINGERS[i]}_tip",
+                    f"{_HUMAN_FINGERS[j]}_tip",
+                    f"{_ROBOT_FINGERS[i]}_fingertip",
+                    f"{_ROBOT_FINGERS[j]}_fingertip",
+                    project=i == 0,
+                    contact_distance=pinch_distance if i == 0 else 0.0,
+                )
+            )
+    return tuple(out)
+
+
+def _pip_vectors(weight: float) -> tuple[TargetVector, ...]:
+    """Wrist to the middle joint of each finger (thumb IP, finger PIP): shapes the posture."""
+    human = (
+        "thumb_distal",
+        "index_intermediate",
+        "middle_intermediate",
+        "ring_intermediate",
+        "little_intermediate",
+    )
+    robot = ("thumb_DP", "index_MP", "middle_MP", "ring_MP", "pinky_MP")
+    return tuple(
+        TargetVector("wrist", h, "hand_C_MC", r, weight=weight)
+        for h, r in zip(human, robot, strict=True)
+    )
+
+
+# Pinch contact distance: fingertip frames sit at the pad ends, so pads pressing together
+# leave about 1 cm between the two frames.
+PINCH_DISTANCE = 0.01
+
+RETARGET_PRESETS: dict[str, RetargetPreset] = {
+    "dexpilot": RetargetPreset("dexpilot", _tip_vectors(PINCH_DISTANCE)),
+    "dexpilot_pip": RetargetPreset(
+        "dexpilot_pip", _tip_vectors(PINCH_DISTANCE) + _pip_vectors(0.5)
+    ),
+}
+DEFAULT_RETARGET_PRESET = "dexpilot_pip"
+
+
+def get_retarget_preset(name: str = DEFAULT_RETARGET_PRESET) -> RetargetPreset:
+    """The registered preset ``name``; raises :class:`ConfigError` naming the valid options."""
+    try:
+        return RETARGET_PRESETS[name]
+    except KeyError:
+        raise ConfigError(
+            f"unknown retarget preset {name!r}; expected one of {', '.join(RETARGET_PRESETS)}"
+        ) from None
