@@ -1,0 +1,104 @@
+"""Configuration of the Quest 3 teleoperator (``--teleop.type=dexteleop_quest``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from lerobot.teleoperators.config import TeleoperatorConfig
+
+from dexteleop.configs.residual import ResidualConfig
+from dexteleop.errors import ConfigError
+
+SOURCES = ("quest", "mcap", "scripted")
+ENGAGE_MODES = ("auto", "gesture", "key")
+
+
+@dataclass
+class QuestSourceConfig:
+    """The headset page server (see ``docs/quest.md``).
+
+    Attributes:
+        host: interface for HTTPS (``0.0.0.0`` so the headset reaches it over Wi-Fi).
+        https_port: HTTPS port (self-signed certificate kept in the user config dir).
+        http_port: plain-HTTP port on localhost, for ``adb reverse``.
+        token: session token; random when unset (printed at start).
+    """
+
+    host: str = "0.0.0.0"
+    https_port: int = 8443
+    http_port: int = 8080
+    token: str | None = None
+
+
+@dataclass
+class ScriptedSourceConfig:
+    """The simulated operator for the built-in tasks.
+
+    Attributes:
+        task: task whose script the operator follows (its initial object poses set the
+            script, as a person looking at the table would).
+        seed: random seed of the operator's imperfections (same seed, same stream).
+        imperfections: apply tracking noise, jitter, drops, latency and over-closure.
+        speed: script speed factor (1 = nominal).
+    """
+
+    task: str = "ball_assembly"
+    seed: int = 0
+    imperfections: bool = True
+    speed: float = 1.0
+
+
+@TeleoperatorConfig.register_subclass("dexteleop_quest")
+@dataclass
+class DexTeleopQuestConfig(TeleoperatorConfig):
+    """Meta Quest 3 hand tracking -> arm IK + hand retargeting + tactile residual.
+
+    Attributes:
+        source: ``quest`` (live headset), ``mcap`` (replay a recorded stream) or
+            ``scripted`` (simulated operator, the default for simulation).
+        fps: control rate [Hz]; each ``get_action`` is one tick.
+        mcap_path: recorded tracking stream for ``source=mcap``.
+        mcap_speed: replay speed (1 = recorded speed).
+        retarget_preset: hand retargeting vector set (``configs/retarget_presets.py``).
+        residual: tactile residual parameters (``--teleop.residual.method=dexteleop``...).
+        engage: ``auto`` (follow at once; scripted and mcap), ``gesture`` (the headset
+            start gesture) or ``key`` (the record loop's engage key).
+        ramp_time_s: time to blend from the measured pose to the tracked command on
+            engaging and when tracking returns [s].
+        max_frame_age_s: live frames older than this are dropped as stale [s].
+        operator_translation: robot-world position of the headset origin [m].
+        operator_yaw: operator heading relative to the robot [rad].
+    """
+
+    source: str = "scripted"
+    fps: int = 30
+    quest: QuestSourceConfig = field(default_factory=QuestSourceConfig)
+    scripted: ScriptedSourceConfig = field(default_factory=ScriptedSourceConfig)
+    mcap_path: Path | None = None
+    mcap_speed: float = 1.0
+    retarget_preset: str = "dexpilot_pip"
+    residual: ResidualConfig = field(default_factory=ResidualConfig)
+    engage: str = "auto"
+    ramp_time_s: float = 1.0
+    max_frame_age_s: float = 0.1
+    operator_translation: tuple[float, float, float] = (-0.2, 0.0, -0.25)
+    operator_yaw: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.source not in SOURCES:
+            raise ConfigError(f"teleop.source={self.source!r}; expected one of {SOURCES}")
+        if self.engage not in ENGAGE_MODES:
+            raise ConfigError(f"teleop.engage={self.engage!r}; expected one of {ENGAGE_MODES}")
+        if self.source == "mcap" and self.mcap_path is None:
+            raise ConfigError("teleop.source='mcap' needs teleop.mcap_path (a recorded .mcap file)")
+        if not 1 <= self.fps <= 1000:
+            raise ConfigError(f"teleop.fps={self.fps}; expected an integer rate in [1, 1000] Hz")
+        if not (self.ramp_time_s >= 0 and self.max_frame_age_s > 0):
+            raise ConfigError(
+                f"teleop.ramp_time_s={self.ramp_time_s} and max_frame_age_s="
+                f"{self.max_frame_age_s}; expected >= 0 and > 0 s"
+            )
+        if self.residual.control_rate_hz != self.fps:
+            self.residual.control_rate_hz = float(self.fps)
+            self.residual.validate()

@@ -1,0 +1,126 @@
+"""The teleoperator: tracking -> IK + retargeting -> residual, engagement, lost tracking."""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+import pytest
+from lerobot.teleoperators.teleoperator import Teleoperator
+from lerobot.teleoperators.utils import make_teleoperator_from_config
+
+from dexteleop.collector import DexTeleopQuest, DexTeleopQuestConfig
+from dexteleop.collector.dexteleop_quest import home_configuration
+from dexteleop.collector.scripted_task_operator import make_scripted_operator, nominal_layout
+from dexteleop.collector.tracking.coordinate_frames import OperatorToRobotConfig
+from dexteleop.collector.tracking.tracking_frame import TrackingFrame
+from dexteleop.collector.tracking.tracking_source import TrackingSource
+from dexteleop.errors import ConfigError
+from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig
+from dexteleop.robots.dexteleop_bimanual import JOINT_KEYS, rated_joint_velocity
+from dexteleop.robots.models.robot_kinematics import RobotKinematics
+
+
+class _QueueSource(TrackingSource):
+    """Hands out pre-made frames, one per read; ``None`` entries simulate lost tracking."""
+
+    def __init__(self, frames: list[TrackingFrame | None]) -> None:
+        super().__init__()
+        self.queue = deque(frames)
+
+    def read(self, timeout_s: float = 0.0) -> TrackingFrame | None:
+        return self.queue.popleft() if self.queue else None
+
+
+def _scripted_frames(n: int) -> list[TrackingFrame]:
+    cfg = DexTeleopQuestConfig()
+    cfg.scripted.imperfections = False
+    op = make_scripted_operator(
+        cfg.scripted, nominal_layout("ball_assembly"), OperatorToRobotConfig(), clock=lambda: 0.0
+    )
+    return list(op.frames(n / 30))[:n]
+
+
+def _as_array(action: dict) -> np.ndarray:
+    return np.array([action[k] for k in JOINT_KEYS])
+
+
+def test_is_a_lerobot_teleoperator_built_by_the_stock_factory() -> None:
+    teleop = make_teleoperator_from_config(DexTeleopQuestConfig())
+    assert isinstance(teleop, Teleoperator) and isinstance(teleop, DexTeleopQuest)
+    assert list(teleop.action_features) == list(JOINT_KEYS)
+    assert "right_thumb.force_z" in teleop.feedback_features
+    with pytest.raises(ConfigError, match="mcap_path"):
+        DexTeleopQuestConfig(source="mcap")
+    with pytest.raises(ConfigError, match=r"teleop\.source='glove'"):
+        DexTeleopQuestConfig(source="glove")
+
+
+def test_scripted_teleop_drives_the_robot_smoothly() -> None:
+    cfg = DexTeleopQuestConfig(ramp_time_s=1.0)
+    rcfg = DexTeleopBimanualConfig(cameras={}, task="ball_assembly")
+    with DexTeleopBimanual(rcfg) as robot, DexTeleopQuest(cfg) as teleop:
+        teleop.prepare_episode(robot.sim.task.initial_keypoints())
+        step_limit = rated_joint_velocity() / 30
+        prev = None
+        for _ in range(90):
+            obs = robot.get_observation()
+            teleop.send_feedback(obs)
+            q = _as_array(teleop.get_action())
+            assert np.all(np.isfinite(q))
+            assert np.all(q >= robot.limiter.lower - 1e-9) and np.all(
+                q <= robot.limiter.upper + 1e-9
+            )
+            if prev is None:
+                # Engaging starts from the measured pose: no jump on the first command.
+                q_meas = _as_array(obs)
+                assert np.abs(q - q_meas).max() < 0.05
+            else:
+                assert np.all(np.abs(q - prev) <= step_limit + 1e-6)
+            step = teleop.last_step
+            np.testing.assert_allclose(step.q_final, q)
+            np.testing.assert_allclose(
+                step.q_final, np.clip(step.q_tele + step.dq, -7, 7), atol=1e-9
+            )
+            sent = _as_array(robot.send_action(dict(zip(JOINT_KEYS, q, strict=True))))
+            np.testing.assert_allclose(sent, q, atol=1e-9)
+            prev = q
+        assert step.human_valid.all() or step.human_valid[1]
+        # After the ramp the right palm follows the operator's wrist towards the ball.
+        kin = RobotKinematics.default()
+        palm = kin.frame_pose(robot.sim.joint_positions(), "right_hand_C_MC")[:3, 3]
+        assert (
+            np.linalg.norm(palm - kin.frame_pose(home_configuration(), "right_hand_C_MC")[:3, 3])
+            > 0.02
+        )
+
+
+def test_lost_tracking_holds_and_return_ramps() -> None:
+    frames = _scripted_frames(60)
+    lost = 20
+    stream: list[TrackingFrame | None] = [*frames[:10], *([None] * lost), *frames[40:]]
+    teleop = DexTeleopQuest(DexTeleopQuestConfig(ramp_time_s=0.5), source=_QueueSource(stream))
+    teleop.connect()
+    actions = [_as_array(teleop.get_action()) for _ in range(len(stream))]
+    teleop.disconnect()
+    held = np.array(actions[10 : 10 + lost])
+    # Lost tracking: the command holds exactly (no drift, no jump to a stale target).
+    assert np.abs(held - actions[9]).max() < 1e-9
+    # Tracking returns 30 frames later in the script: the command ramps over 0.5 s
+    # instead of jumping to where the operator's hand now is.
+    after = np.array(actions[10 + lost :])
+    jumps = np.abs(np.diff(np.vstack([actions[9 + lost], after]), axis=0)).max(axis=1)
+    total = np.abs(after[-1] - actions[9 + lost]).max()
+    assert jumps.max() < total / 5 + 1e-6
+
+
+def test_gesture_engagement_waits_for_the_operator() -> None:
+    frames = _scripted_frames(20)
+    teleop = DexTeleopQuest(DexTeleopQuestConfig(engage="gesture"), source=_QueueSource(frames))
+    teleop.connect()
+    first = [_as_array(teleop.get_action()) for _ in range(10)]
+    assert not teleop.last_step.engaged
+    assert np.abs(np.array(first) - home_configuration()).max() < 1e-9
+    teleop.engage()
+    assert teleop.engaged
+    teleop.disconnect()
