@@ -1,0 +1,162 @@
+"""Stage detectors on hand-placed object states (no simulation)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dexteleop.robots.models.bimanual_constants import TABLE_TOP_Z
+from dexteleop.robots.sim.tasks import ObjectState, TaskState, make_task
+
+R_THUMB, R_INDEX, L_THUMB, L_INDEX = 5, 6, 0, 1
+BALL_TASK = make_task("ball_assembly")
+CUP_TASK = make_task("stir_in_cup")
+R_BALL = BALL_TASK.preset.ball_radius
+
+
+def _obj(
+    pos, quat=(1.0, 0.0, 0.0, 0.0), fingers=(), touching=(), vel=(0.0, 0.0, 0.0)
+) -> ObjectState:
+    contact = np.zeros(10, bool)
+    contact[list(fingers)] = True
+    return ObjectState(
+        pos=np.array(pos, float),
+        quat=np.array(quat, float),
+        linvel=np.array(vel, float),
+        finger_contact=contact,
+        fingertip_contact=contact.copy(),
+        touching=frozenset(touching),
+    )
+
+
+def _ball_states(path):
+    """path: list of (duration [s], ball ObjectState) held constant at 30 Hz."""
+    states, t = [], 0.0
+    for duration, ball in path:
+        for _ in range(round(duration * 30)):
+            t += 1 / 30
+            states.append(TaskState(time=t, objects={"ball": ball}))
+    return states
+
+
+ON_TABLE = _obj((0.32, -0.24, TABLE_TOP_Z + R_BALL), touching={"table"})
+LIFTED = _obj((0.32, -0.24, TABLE_TOP_Z + R_BALL + 0.08), fingers=(R_THUMB, R_INDEX))
+OVER_HOLDER = _obj(
+    (*BALL_TASK.preset.holder_xy, BALL_TASK.holder_top_z + R_BALL + 0.03),
+    fingers=(R_THUMB, R_INDEX),
+)
+IN_HOLDER = _obj(BALL_TASK.holder_rest_position(), touching={"holder"})
+
+
+def test_ball_full_success_in_holder() -> None:
+    result = BALL_TASK.stages(
+        _ball_states([(0.5, ON_TABLE), (0.5, LIFTED), (0.3, OVER_HOLDER), (0.5, IN_HOLDER)])
+    )
+    assert result.passed == (True, True, True)
+    t1, t2, t3 = result.times
+    assert t1 < t2 < t3
+
+
+def test_ball_lift_needs_thumb_and_a_finger_and_the_margin() -> None:
+    index_only = _obj(LIFTED.pos, fingers=(R_INDEX,))
+    assert BALL_TASK.stages(_ball_states([(1.0, index_only)])).passed == (False, False, False)
+    low = _obj((0.32, -0.24, TABLE_TOP_Z + R_BALL + 0.01), fingers=(R_THUMB, R_INDEX))
+    assert BALL_TASK.stages(_ball_states([(1.0, low)])).passed == (False, False, False)
+    # Too brief a lift (shorter than hold_time) does not count either.
+    assert not BALL_TASK.stages(_ball_states([(0.1, LIFTED), (0.5, ON_TABLE)])).passed[0]
+
+
+def test_ball_dropped_on_the_way_fails_transport_and_placing() -> None:
+    dropped = _obj((0.33, -0.15, TABLE_TOP_Z + R_BALL), touching={"table"})
+    result = BALL_TASK.stages(
+        _ball_states([(0.5, LIFTED), (0.3, dropped), (0.3, OVER_HOLDER), (0.5, IN_HOLDER)])
+    )
+    assert result.passed == (True, False, False)
+    assert result.details["dropped_at"] is not None
+
+
+def test_ball_still_held_or_beside_the_holder_is_not_placed() -> None:
+    held_in = _obj(IN_HOLDER.pos, fingers=(R_THUMB, R_INDEX), touching={"holder"})
+    assert BALL_TASK.stages(
+        _ball_states([(0.5, LIFTED), (0.3, OVER_HOLDER), (1.0, held_in)])
+    ).passed == (True, True, False)
+    beside = _obj(IN_HOLDER.pos + np.array([0.05, 0.0, 0.0]), touching={"holder"})
+    assert BALL_TASK.stages(
+        _ball_states([(0.5, LIFTED), (0.3, OVER_HOLDER), (1.0, beside)])
+    ).passed == (True, True, False)
+    rolling = _obj(IN_HOLDER.pos, touching={"holder"}, vel=(0.2, 0.0, 0.0))
+    assert not BALL_TASK.stages(
+        _ball_states([(0.5, LIFTED), (0.3, OVER_HOLDER), (1.0, rolling)])
+    ).passed[2]
+
+
+# ---------------------------------------------------------------- stir in cup
+CUP_XY = np.array(CUP_TASK.preset.cup_xy)
+CUP_Z = TABLE_TOP_Z + 0.03  # lifted 3 cm
+CUP_HELD = _obj((*CUP_XY, CUP_Z), fingers=(L_THUMB, L_INDEX))
+SPOON_HELD = _obj((0.3, 0.2, 1.0), fingers=(R_THUMB, R_INDEX))
+
+
+def _tilted(angle: float) -> tuple[float, float, float, float]:
+    return (math.cos(angle / 2), math.sin(angle / 2), 0.0, 0.0)
+
+
+def _stir(
+    cup: ObjectState,
+    turns: float,
+    spoon: ObjectState = SPOON_HELD,
+    n: int = 120,
+    tip_r: float = 0.015,
+):
+    """The tip circles ``turns`` times inside the cup (in the cup frame) over n ticks."""
+    R = cup.rotation()
+    states = []
+    for k in range(n + 1):
+        a = 2 * math.pi * turns * k / n
+        tip = cup.pos + R @ np.array([tip_r * math.cos(a), tip_r * math.sin(a), 0.04])
+        states.append(
+            TaskState(time=k / 30, objects={"cup": cup, "spoon": spoon}, points={"spoon_tip": tip})
+        )
+    return states
+
+
+def test_stir_three_loops_passes_all_stages() -> None:
+    result = CUP_TASK.stages(_stir(CUP_HELD, 3.2))
+    assert result.passed == (True, True, True)
+    assert result.details["loops"] >= 3
+
+
+def test_stir_too_few_loops_and_wiggles_do_not_count() -> None:
+    assert CUP_TASK.stages(_stir(CUP_HELD, 2.5)).passed == (True, True, False)
+    there = _stir(CUP_HELD, 1.5)
+    back = [TaskState(s.time + 5.0, s.objects, s.points) for s in reversed(_stir(CUP_HELD, 1.5))]
+    result = CUP_TASK.stages(there + back)
+    assert result.passed[2] is False and result.details["loops"] < 0.1
+
+
+def test_tilted_cup_fails_stirring_and_holding() -> None:
+    tilted = _obj(CUP_HELD.pos, quat=_tilted(0.8), fingers=(L_THUMB, L_INDEX))
+    result = CUP_TASK.stages(_stir(tilted, 3.2))
+    assert result.passed == (False, True, False)
+    assert result.details["tilted_at"] is not None
+
+
+def test_stages_are_independent_spoon_without_cup_grasp() -> None:
+    on_table = _obj((*CUP_XY, TABLE_TOP_Z), touching={"table"})
+    result = CUP_TASK.stages(_stir(on_table, 3.2))
+    assert result.passed == (False, True, True)
+    assert result.independent[:2] == (True, True)
+
+
+def test_spoon_outside_cup_and_dropped_spoon() -> None:
+    outside = _stir(CUP_HELD, 3.2, tip_r=0.05)
+    assert CUP_TASK.stages(outside).passed == (True, False, False)
+    # The spoon is held, then falls to the floor: the stir that follows does not count.
+    fallen = _obj((0.3, 0.2, 0.02), touching={"floor"})
+    before = _stir(CUP_HELD, 0.3)
+    drop = [TaskState(before[-1].time + 0.1, {"cup": CUP_HELD, "spoon": fallen}, before[-1].points)]
+    after = [TaskState(s.time + 1.0, s.objects, s.points) for s in _stir(CUP_HELD, 3.2)]
+    result = CUP_TASK.stages(before + drop + after)
+    assert result.passed[2] is False
+    assert result.details["dropped_at"]["spoon"] is not None
