@@ -16,6 +16,7 @@ from dexteleop.errors import ConfigError
 RESIDUAL_METHODS: tuple[str, ...] = ("none", "pd", "force_tracking", "dexteleop")
 QP_SOLVERS: tuple[str, ...] = ("box_qp", "proxsuite")
 CONTACT_GROUPINGS: tuple[str, ...] = ("per_hand", "joint")
+STIFFNESS_MODELS: tuple[str, ...] = ("servo", "constant")
 
 
 @dataclass
@@ -34,14 +35,27 @@ class ResidualConfig:
         activation_slope: logistic slope ``k`` of the activation weight [1/N]; the midpoint
             ``m`` is ``(f_release + f_contact) / 2``.
         f_min, f_max: safe force window per fingertip [N].
-        stiffness: virtual contact stiffness ``K_F`` mapping a fingertip displacement into
-            the object to a force change [N/m].
+        stiffness_model: how the contact stiffness ``K_i`` of each fingertip is obtained, one
+            of :data:`STIFFNESS_MODELS`: ``"servo"`` (default) from the position-servo gains
+            and the contact Jacobian in series with the pad (``ContactStiffness``),
+            ``"constant"`` the single ``stiffness`` for every fingertip.
+        stiffness: ``K_F`` [N/m]: the contact stiffness of the ``"constant"`` model, and the
+            reference stiffness that turns net-force errors into displacements in ``l_B``.
+        pad_stiffness: normal stiffness of a fingertip pad against the object [N/m] (series
+            compliance of the ``"servo"`` model); 2.5e4 N/m is what the simulated pads show
+            (0.3 mm at 7.5 N).
+        force_gain: fraction ``alpha`` in (0, 1] of a fingertip's predicted force error the
+            residual corrects per tick. 1 is dead-beat for an exact ``K_i``; below 1 the loop
+            tolerates a stiffness error up to a factor ``2 / alpha`` and filters contact
+            transients, and it is still integral (the error, not the residual, is scaled).
         torque_stiffness: ``K_tau`` mapping a torque error to a moment of displacement
             [N/m]; equal to ``stiffness`` is the consistent choice.
         lambda_f: weight of the localized force tracking term ``l_F`` [1/m^2].
         lambda_fb: weight of the net-force balance term [1/m^2].
         lambda_tb: weight of the net-torque balance term [1/m^4].
-        epsilon_force: deadband on the net force error [N].
+        epsilon_force: deadband on the net force error [N]. On top of it, the balance term
+            is only applied as far as it keeps every active fingertip's predicted force in
+            ``[f_min, f_max]`` (or no further out than force tracking alone would leave it).
         epsilon_torque: deadband on the net torque error [N m].
         force_target: target net contact force ``F*`` per contact group, world [N].
         torque_target: target net torque ``tau*`` about the object centre, world [N m].
@@ -70,11 +84,14 @@ class ResidualConfig:
     activation_slope: float = 40.0
     f_min: float = 1.0
     f_max: float = 6.0
-    stiffness: float = 300.0
-    torque_stiffness: float = 300.0
+    stiffness_model: str = "servo"
+    stiffness: float = 800.0
+    pad_stiffness: float = 2.5e4
+    force_gain: float = 0.5
+    torque_stiffness: float = 800.0
     lambda_f: float = 1.0e4
-    lambda_fb: float = 2.0e3
-    lambda_tb: float = 2.0e6
+    lambda_fb: float = 200.0
+    lambda_tb: float = 2.0e5
     epsilon_force: float = 0.5
     epsilon_torque: float = 0.02
     force_target: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -118,12 +135,20 @@ class ResidualConfig:
                 f"contact_groups {self.contact_groups!r} is unknown; "
                 f"valid: {', '.join(CONTACT_GROUPINGS)}"
             )
+        if self.stiffness_model not in STIFFNESS_MODELS:
+            raise ConfigError(
+                f"stiffness_model {self.stiffness_model!r} is unknown; "
+                f"valid: {', '.join(STIFFNESS_MODELS)}"
+            )
+        if not (math.isfinite(self.force_gain) and 0.0 < self.force_gain <= 1.0):
+            raise ConfigError(f"force_gain is {self.force_gain}; expected a value in (0, 1]")
         if self.force_sign not in (1.0, -1.0):
             raise ConfigError(f"force_sign is {self.force_sign}; expected +1.0 or -1.0")
         positive = (
             "control_rate_hz",
             "activation_slope",
             "stiffness",
+            "pad_stiffness",
             "torque_stiffness",
             "nominal_weight_arm",
             "nominal_weight_hand",

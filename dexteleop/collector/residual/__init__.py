@@ -11,6 +11,10 @@ from dexteleop.collector.residual.contact_state import (
     readings_from_observation,
     resolve_contact_groups,
 )
+from dexteleop.collector.residual.contact_stiffness import (
+    ContactStiffness,
+    default_joint_stiffness,
+)
 from dexteleop.collector.residual.qp_solvers import BOX_QP_SOLVERS, make_box_qp_solver
 from dexteleop.collector.residual.residual_method import (
     RESIDUAL_METHODS,
@@ -44,6 +48,7 @@ __all__ = [
     "ContactEstimate",
     "ContactJacobians",
     "ContactState",
+    "ContactStiffness",
     "DexTeleopResidual",
     "ForceTrackingResidual",
     "JointLimits",
@@ -61,6 +66,7 @@ __all__ = [
     "TactileResidual",
     "activation_weights",
     "default_joint_limits",
+    "default_joint_stiffness",
     "kkt_residual",
     "make_box_qp_solver",
     "make_residual_method",

@@ -58,11 +58,15 @@ class RawResidual(NamedTuple):
         dq: (56,) raw residual [rad].
         problem: the QP that was built (QP methods with an active contact), else None.
         solution: the QP solution, else None.
+        balance_scale: fraction ``s`` of the balance correction the window guard let
+            through (1: the full QP's minimiser was used; < 1: a blend with the
+            force-tracking minimiser).
     """
 
     dq: NDArray[np.float64]
     problem: ResidualQP | None
     solution: BoxQPResult | None
+    balance_scale: float = 1.0
 
 
 class ResidualMethod(ABC):
@@ -141,14 +145,15 @@ class QPResidual(ResidualMethod):
     def __init__(self, config: ResidualConfig, limits: JointLimits) -> None:
         super().__init__(config, limits)
         self.problem = ResidualProblem(config, limits)
-        # One persistent solver per variable set (left, right, both) so warm starts match.
-        self._solvers: dict[tuple[int, int], BoxQPBackend] = {}
+        # One persistent solver per variable set (left, right, both) and role (full QP,
+        # force-tracking-only QP of the balance guard) so warm starts match.
+        self._solvers: dict[tuple[int, int, str], BoxQPBackend] = {}
 
     def reset(self) -> None:
         self._solvers.clear()
 
-    def _solver(self, joints: NDArray[np.intp]) -> BoxQPBackend:
-        key = (int(joints[0]), int(joints.size))
+    def _solver(self, joints: NDArray[np.intp], role: str = "full") -> BoxQPBackend:
+        key = (int(joints[0]), int(joints.size), role)
         solver = self._solvers.get(key)
         if solver is None:
             solver = make_box_qp_solver(self.config.solver, self.config)
@@ -168,9 +173,51 @@ class QPResidual(ResidualMethod):
         )
         qp = problem.qp
         joints = problem.joints
-        solution = self._solver(joints).solve(qp.H, qp.g, qp.lower, qp.upper, dq_prev[joints])
+        x0 = dq_prev[joints]
+        solution = self._solver(joints).solve(qp.H, qp.g, qp.lower, qp.upper, x0)
+        scale = 1.0
+        if problem.local_qp is not None:
+            solution, scale = self._guard_balance(problem, contact, solution, x0)
         dq[joints] = solution.x
-        return RawResidual(dq, problem, solution)
+        return RawResidual(dq, problem, solution, scale)
+
+    def _guard_balance(
+        self,
+        problem: ResidualQP,
+        contact: ContactEstimate,
+        full: BoxQPResult,
+        x0: NDArray[np.float64],
+    ) -> tuple[BoxQPResult, float]:
+        """Keep ``l_B`` secondary: use it only as far as the force window allows.
+
+        The balance rows may trade one finger's force against another's. If the full
+        solution predicts an active fingertip outside ``[f_min, f_max]``, the force-tracking
+        solution ``x_F`` (no balance rows) is computed and the residual is
+        ``x_F + s (x_full - x_F)`` with the largest ``s`` in [0, 1] that leaves no predicted
+        force further outside the window than ``x_F`` does. Predicted forces are affine in
+        ``x``, so ``s`` is exact, and the blend stays inside the (convex) box.
+        """
+        cfg = self.config
+        fhat, G = problem.predicted_forces, problem.force_sensitivity
+        act = contact.active
+        p_full = fhat[act] - G[act] @ full.x
+        if np.all((p_full >= cfg.f_min) & (p_full <= cfg.f_max)):
+            return full, 1.0
+        qp = problem.local_qp
+        local = self._solver(problem.joints, "local").solve(qp.H, qp.g, qp.lower, qp.upper, x0)
+        p_loc = fhat[act] - G[act] @ local.x
+        upper = np.maximum(cfg.f_max, p_loc)
+        lower = np.minimum(cfg.f_min, p_loc)
+        d = p_full - p_loc
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = np.where(
+                d > 0.0, (upper - p_loc) / d, np.where(d < 0.0, (lower - p_loc) / d, 1.0)
+            )
+        s = float(np.clip(np.min(room, initial=1.0), 0.0, 1.0))
+        x = local.x + s * (full.x - local.x)
+        kkt = max(full.kkt_error, local.kkt_error)
+        converged = full.converged and local.converged
+        return BoxQPResult(x, full.iterations + local.iterations, converged, kkt), s
 
 
 class ForceTrackingResidual(QPResidual):

@@ -2,16 +2,17 @@
 
 Pure and inspectable (mink's ``build_*``): arrays in, a :class:`ResidualQP` out; solving
 is elsewhere. ``docs/method.md`` states the formulation with equations. In short, with
-``c = q_cmd_prev - q_tele`` the residual already applied (re-expressed against today's
-operator command) and ``K = K_F``:
+``c = q_cmd_prev - q_tele`` the residual already applied, ``K_i`` each fingertip's contact
+stiffness (servo gains in series with the pad, ``ContactStiffness``) and ``alpha`` the
+force gain, the loop is closed incrementally about the applied residual:
 
-* per-finger rows ``sqrt(lambda_F w_i) (-J_i dq + rho_i)``, ``rho_i = (r_i / K) n_i``,
-  where ``r_i`` is how far the force the operator's command would produce,
-  ``fhat_i = ||f_i|| + K n_i^T J_i c``, lies outside ``[f_min, f_max]``;
+* per-finger rows ``sqrt(lambda_F w_i) (-J_i dq + J_i c + s_i n_i)``,
+  ``s_i = alpha e_i / K_i``, where ``e_i`` is how far the *measured* force lies outside
+  ``[f_min, f_max]`` (closing limited so that the operator can release);
 * per contact group with two or more active contacts, balance rows
-  ``sqrt(lambda_fb) (A_F dq + rho_F)`` and ``sqrt(lambda_tb) (A_tau dq + rho_tau)`` with
-  ``A_F = sum_i w_i (-J_i)``,
-  ``A_tau = sum_i w_i [p_i]_x (-J_i)`` and deadbanded net force/torque errors;
+  ``sqrt(lambda_fb) (A_F (dq - c) + alpha r_F / K_F)`` and the torque analogue with
+  ``A_F = sum_i w_i (K_i / K_F) (-J_i)`` and deadbanded net force/torque errors; the
+  same QP without them is kept for the window guard of the ``dexteleop`` method;
 * nominal ``H_0 = diag(lambda_0) + lambda_s I``, ``g_0 = -lambda_s dq_prev``;
 * box: joint limits around ``q_tele`` intersected with the slew box around ``dq_prev``.
 
@@ -26,6 +27,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dexteleop.collector.residual.contact_state import ContactEstimate, ResidualInputError
+from dexteleop.collector.residual.contact_stiffness import (
+    ContactStiffness,
+    default_joint_stiffness,
+)
 from dexteleop.configs.residual import ResidualConfig
 from dexteleop.robots.models.bimanual_constants import (
     ARM_SLICES,
@@ -117,17 +122,11 @@ def deadband(r: NDArray[np.float64], epsilon: float) -> NDArray[np.float64]:
 
 
 def force_window_errors(
-    fhat: NDArray[np.float64], f_min: float, f_max: float, f_release: float
+    forces: NDArray[np.float64], f_min: float, f_max: float
 ) -> NDArray[np.float64]:
-    """Scalar force error ``r_i`` [N]: ``fhat`` above ``f_max`` (> 0) or below ``f_min`` (< 0).
-
-    The pull towards ``f_min`` saturates at ``f_min - f_release``: an operator who opens
-    the hand takes the predicted force below ``f_release`` and the contact is released,
-    instead of the residual holding the object against their will.
-    """
-    over = np.maximum(fhat - f_max, 0.0)
-    under = np.maximum(np.minimum(fhat - f_min, 0.0), -(f_min - f_release))
-    return over + under
+    """Scalar force error ``e_i`` [N]: how far ``forces`` lie above ``f_max`` (> 0) or below
+    ``f_min`` (< 0); zero inside the window."""
+    return np.maximum(forces - f_max, 0.0) + np.minimum(forces - f_min, 0.0)
 
 
 def branch_joints(active: NDArray[np.bool_]) -> NDArray[np.intp]:
@@ -155,7 +154,8 @@ class ResidualQP(NamedTuple):
     Attributes:
         qp: the box QP over ``dq[joints]``.
         joints: indices (into the 56 joints) of the QP variables.
-        force_errors: (10,) ``r_i`` [N] (0 for inactive fingertips).
+        force_errors: (10,) ``e_i`` [N]: measured force outside the window (0 inside it
+            and for inactive fingertips).
         predicted_forces: (10,) ``fhat_i`` [N]: force magnitude the operator's command
             would produce without a residual change.
         net_force_errors: (n_groups, 3) deadbanded ``r_F`` [N].
@@ -163,6 +163,11 @@ class ResidualQP(NamedTuple):
         rows: stacked weighted rows ``M`` with targets ``b``: the QP cost is
             ``1/2 dq'H_0 dq + g_0'dq + ||M dq + b||^2``.
         targets: ``b``.
+        stiffness: (10,) contact stiffness ``K_i`` used for each fingertip [N/m].
+        force_sensitivity: (10, n) ``G`` with ``fhat - G dq[joints]`` the predicted force
+            magnitudes after the residual [N] (zero rows for inactive fingertips).
+        local_qp: the same QP without the balance rows (force tracking only), when balance
+            rows are present, else None; the balance guard blends towards its solution.
     """
 
     qp: BoxQP
@@ -173,6 +178,9 @@ class ResidualQP(NamedTuple):
     net_torque_errors: NDArray[np.float64]
     rows: NDArray[np.float64]
     targets: NDArray[np.float64]
+    stiffness: NDArray[np.float64]
+    force_sensitivity: NDArray[np.float64]
+    local_qp: BoxQP | None
 
 
 class ResidualProblem:
@@ -191,6 +199,11 @@ class ResidualProblem:
             arm_mask(), config.nominal_weight_arm, config.nominal_weight_hand
         )
         self.F_target = np.asarray(config.force_target, dtype=float)
+        self._stiffness_model = (
+            ContactStiffness(default_joint_stiffness(), config.pad_stiffness)
+            if config.stiffness_model == "servo"
+            else None
+        )
         self.tau_target = np.asarray(config.torque_target, dtype=float)
 
     def build(
@@ -223,7 +236,6 @@ class ResidualProblem:
                 f"jacobians have shape {J_all.shape}; expected ({NUM_FINGERTIPS}, 3, {NUM_JOINTS})"
             )
         c = np.asarray(q_cmd_prev, dtype=float) - q_tele
-        K = cfg.stiffness
         active = contact.active
         joints = branch_joints(active)
         w = contact.weights
@@ -233,9 +245,6 @@ class ResidualProblem:
         rF = np.zeros((n_groups, 3))
         rT = np.zeros((n_groups, 3))
 
-        # Force on each fingertip the operator's command would produce (isotropic virtual
-        # spring about the last command): f_i + K J_i c. Its normal part gives fhat.
-        f_pred = contact.forces + K * (J_all @ c)
         mags = contact.magnitudes
         normals = np.divide(
             contact.forces,
@@ -243,51 +252,89 @@ class ResidualProblem:
             out=np.zeros_like(contact.forces),
             where=mags[:, None] > 0,
         )
+        K = self.contact_stiffness(J_all, normals, active)
+        # Fingertip displacement the applied residual commands, re-expressed against today's
+        # operator command [m]; the measured force responds to it through K_i.
+        Jc = J_all @ c
+        # Force on each fingertip the operator's command alone would produce: f_i + K_i J_i c.
+        f_pred = contact.forces + K[:, None] * Jc
         fhat[active] = np.einsum("ij,ij->i", normals[active], f_pred[active])
-        r[active] = force_window_errors(fhat[active], cfg.f_min, cfg.f_max, cfg.f_release)
+        # The loop is closed incrementally about the command the forces respond to: the
+        # error is that of the *measured* force, and the residual already applied (J_i c)
+        # is held, plus a normal step of alpha e_i / K_i. Re-deriving the whole residual from
+        # a linear extrapolation over centimetres (fhat) is what made it jump between ticks.
+        x_c = np.einsum("ij,ij->i", normals, Jc)  # opening already applied along n_i [m]
+        r[active] = force_window_errors(mags[active], cfg.f_min, cfg.f_max)
+        step = np.zeros(NUM_FINGERTIPS)
+        step[active] = cfg.force_gain * r[active] / K[active]
+        # Closing (r < 0) first gives back the residual's own opening, then squeezes at most
+        # (f_min - f_release) / K_i beyond the operator's command: an operator who opens the
+        # hand releases the object instead of being held by the residual.
+        floor = np.minimum(x_c, -(cfg.f_min - cfg.f_release) / K)
+        step = np.where(r < 0.0, np.maximum(step, np.minimum(floor - x_c, 0.0)), step)
 
         J = J_all[:, :, joints]  # (10, 3, n)
+        n = joints.size
+        # Predicted force magnitudes after the residual: fhat - G dq.
+        G = np.zeros((NUM_FINGERTIPS, n))
+        G[active] = K[active, None] * np.einsum("ij,ijk->ik", normals[active], J[active])
         rows: list[NDArray[np.float64]] = []
         targets: list[NDArray[np.float64]] = []
         if cfg.lambda_f > 0.0:
             for i in np.flatnonzero(active):
                 sw = np.sqrt(cfg.lambda_f * w[i])
                 rows.append(-sw * J[i])
-                targets.append(sw * (r[i] / K) * normals[i])
+                targets.append(sw * (Jc[i] + step[i] * normals[i]))
+        n_local = len(rows)
         if balance:
+            Kf, Kt = cfg.stiffness, cfg.torque_stiffness
+            alpha = cfg.force_gain
             for gi, group in enumerate(contact.groups):
                 idx = [i for i in group if active[i]]
                 if len(idx) < 2:
                     # One contact is a push, not a grasp: its net force cannot balance.
                     continue
                 wg = w[idx]
-                F = wg @ f_pred[idx]
-                tau = wg @ np.cross(contact.lever_arms[idx], f_pred[idx])
+                f_meas = contact.forces[idx]
+                F = wg @ f_meas
+                tau = wg @ np.cross(contact.lever_arms[idx], f_meas)
                 rF[gi] = deadband(F - self.F_target, cfg.epsilon_force)
                 rT[gi] = deadband(tau - self.tau_target, cfg.epsilon_torque)
-                A_F = -np.einsum("i,ijk->jk", wg, J[idx])
-                A_tau = -np.einsum(
-                    "i,ijl,ilk->jk", wg, _skew_stack(contact.lever_arms[idx]), J[idx]
-                )
+                # Net force change per dq, each fingertip through its own stiffness, divided
+                # by the reference K_F so that the row is a displacement (m) like l_F's;
+                # incremental about the applied residual like l_F: A (dq - c) + alpha r / K.
+                wk = wg * K[idx]
+                skew = _skew_stack(contact.lever_arms[idx])
+                A_F = -np.einsum("i,ijk->jk", wk / Kf, J[idx])
+                A_Fc = -np.einsum("i,ij->j", wk / Kf, Jc[idx])
+                A_tau = -np.einsum("i,ijl,ilk->jk", wk / Kt, skew, J[idx])
+                A_tauc = -np.einsum("i,ijl,il->j", wk / Kt, skew, Jc[idx])
                 if cfg.lambda_fb > 0.0:
                     s = np.sqrt(cfg.lambda_fb)
                     rows.append(s * A_F)
-                    targets.append(s * rF[gi] / K)
+                    targets.append(s * (alpha * rF[gi] / Kf - A_Fc))
                 if cfg.lambda_tb > 0.0:
                     s = np.sqrt(cfg.lambda_tb)
                     rows.append(s * A_tau)
-                    targets.append(s * rT[gi] / cfg.torque_stiffness)
+                    targets.append(s * (alpha * rT[gi] / Kt - A_tauc))
 
-        n = joints.size
         M = np.concatenate(rows) if rows else np.zeros((0, n))
         b = np.concatenate(targets) if targets else np.zeros(0)
         lam_s = cfg.smoothness_weight
-        H = 2.0 * (M.T @ M)
-        H[np.diag_indices(n)] += self.nominal_weights[joints] + lam_s
-        g = 2.0 * (M.T @ b) - lam_s * dq_prev[joints]
         lo, hi = residual_bounds(q_tele, dq_prev, self.limits, self.delta)
+        lo, hi = lo[joints], hi[joints]
+        m_local = sum(row.shape[0] for row in rows[:n_local])
+        H = 2.0 * (M[:m_local].T @ M[:m_local])
+        H[np.diag_indices(n)] += self.nominal_weights[joints] + lam_s
+        g = 2.0 * (M[:m_local].T @ b[:m_local]) - lam_s * dq_prev[joints]
+        local_qp = None
+        if M.shape[0] > m_local:
+            local_qp = BoxQP(H, g, lo, hi)
+            MB, bB = M[m_local:], b[m_local:]
+            H = H + 2.0 * (MB.T @ MB)
+            g = g + 2.0 * (MB.T @ bB)
         return ResidualQP(
-            qp=BoxQP(H, g, lo[joints], hi[joints]),
+            qp=BoxQP(H, g, lo, hi),
             joints=joints,
             force_errors=r,
             predicted_forces=fhat,
@@ -295,7 +342,22 @@ class ResidualProblem:
             net_torque_errors=rT,
             rows=M,
             targets=b,
+            stiffness=K,
+            force_sensitivity=G,
+            local_qp=local_qp,
         )
+
+    def contact_stiffness(
+        self,
+        jacobians: NDArray[np.float64],
+        normals: NDArray[np.float64],
+        active: NDArray[np.bool_],
+    ) -> NDArray[np.float64]:
+        """(10,) contact stiffness ``K_i`` [N/m]: the servo model on active tips, else ``K_F``."""
+        K = np.full(NUM_FINGERTIPS, self.config.stiffness)
+        if self._stiffness_model is not None and active.any():
+            K[active] = self._stiffness_model.compute(jacobians[active], normals[active])
+        return K
 
     def nominal_residual(self, dq_prev: ArrayLike) -> NDArray[np.float64]:
         """Unconstrained minimiser of the nominal terms alone (joints with no contact term).

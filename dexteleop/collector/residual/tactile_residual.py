@@ -62,6 +62,8 @@ class ResidualOutput(NamedTuple):
         problem: the QP built this tick (QP methods with contact), else None.
         solution: its solution, else None.
         held: the method returned a non-finite residual and the previous one was held.
+        balance_scale: fraction of the balance correction the force-window guard let
+            through (1 without a guard intervention).
     """
 
     dq: NDArray[np.float64]
@@ -71,6 +73,7 @@ class ResidualOutput(NamedTuple):
     problem: ResidualQP | None
     solution: BoxQPResult | None
     held: bool
+    balance_scale: float = 1.0
 
 
 class TactileResidual:
@@ -148,7 +151,9 @@ class TactileResidual:
         q_final = np.minimum(np.maximum(q_tele + dq, self.limits.lower), self.limits.upper)
         self.dq_prev = dq
         self.q_cmd_prev = q_final
-        return ResidualOutput(dq, q_final, dq_raw, contact, raw.problem, raw.solution, held)
+        return ResidualOutput(
+            dq, q_final, dq_raw, contact, raw.problem, raw.solution, held, raw.balance_scale
+        )
 
     def compute_input(self, inp: ResidualInput) -> ResidualOutput:
         """:meth:`compute` on a :class:`ResidualInput`."""

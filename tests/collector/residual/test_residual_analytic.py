@@ -5,6 +5,7 @@ import pytest
 
 from dexteleop.collector.residual import (
     RESIDUAL_METHODS,
+    BoxQPSolver,
     TactileResidual,
     default_joint_limits,
     kkt_residual,
@@ -54,8 +55,11 @@ def test_one_finger_over_fmax_opens_along_its_normal():
     dx = J[RIGHT_THUMB] @ out.dq
     # A single contact is a push, not a grasp: no balance term, same as force_tracking.
     assert out.problem.rows.shape[0] == 3
-    expected = (10.0 - cfg.f_max) / cfg.stiffness
-    # The fingertip backs off along n by (|f| - f_max) / K_F (less the small nominal leak).
+    K = out.problem.stiffness[RIGHT_THUMB]
+    assert 0.0 < K < cfg.pad_stiffness  # servo springs in series with the pad
+    expected = cfg.force_gain * (10.0 - cfg.f_max) / K
+    # The fingertip backs off along n by alpha (|f| - f_max) / K_i (less the small nominal
+    # leak): the force error shrinks by the gain alpha per tick.
     assert dx @ n == pytest.approx(expected, rel=0.02)
     assert np.linalg.norm(dx - (dx @ n) * n) < 0.02 * expected
     # Fingers move, the heavy arm hardly does.
@@ -87,7 +91,15 @@ def _pinch(f_thumb: float, f_index: float):
 
 def test_balance_deadband():
     eps = 0.5
-    cfg = dict(epsilon_force=eps, epsilon_torque=1.0)  # torque is zero on this line anyway
+    # Dead-beat gain and a constant K_F so that one tick's effect is exact to check; torque is
+    # zero on this line anyway.
+    cfg = dict(
+        epsilon_force=eps,
+        epsilon_torque=1.0,
+        force_gain=1.0,
+        stiffness_model="constant",
+        lambda_fb=2e3,
+    )
     # Net force 0.4 N < eps: no balance error, so dexteleop == force_tracking == 0.
     f, p = _pinch(3.0, 3.4)
     full = _tick(TactileResidual(ResidualConfig(method="dexteleop", **cfg)), f, p)
@@ -108,7 +120,7 @@ def test_balance_deadband():
     dF = -K * (J[RIGHT_THUMB] + J[RIGHT_INDEX]) @ full.dq
     assert np.linalg.norm(F_before + dF) < np.linalg.norm(F_before) - 0.2 * (2.0 - eps)
     # Raising the balance weight moves the net force closer to F* + deadband.
-    strong = _tick(TactileResidual(ResidualConfig(lambda_fb=1e5, **cfg)), f, p)
+    strong = _tick(TactileResidual(ResidualConfig(**{**cfg, "lambda_fb": 1e5})), f, p)
     dF_strong = -K * (J[RIGHT_THUMB] + J[RIGHT_INDEX]) @ strong.dq
     assert np.linalg.norm(F_before + dF_strong) < np.linalg.norm(F_before + dF)
     assert np.linalg.norm(F_before + dF_strong) == pytest.approx(eps, abs=0.15)
@@ -153,7 +165,7 @@ def test_qp_solution_is_kkt_optimal_on_random_ticks():
     rng = np.random.default_rng(11)
     for solver in ("box_qp", "proxsuite"):
         res = TactileResidual(
-            ResidualConfig(method="dexteleop", solver=solver, contact_groups="joint")
+            ResidualConfig(method="force_tracking", solver=solver, contact_groups="joint")
         )
         for k in range(10):
             f = rng.uniform(-12, 12, (10, 3))
@@ -166,6 +178,32 @@ def test_qp_solution_is_kkt_optimal_on_random_ticks():
             tol = 1e-12 if solver == "box_qp" else 1e-6
             assert kkt.primal <= 1e-12
             assert kkt.stationarity <= tol * max(1.0, np.abs(x).max())
+
+
+def test_balance_guard_blends_towards_force_tracking_within_the_window():
+    """dexteleop = x_F + s (x_full - x_F), no predicted force further out than with x_F."""
+    rng = np.random.default_rng(11)
+    cfg = ResidualConfig(method="dexteleop", contact_groups="joint")
+    res = TactileResidual(cfg)
+    scales = []
+    for k in range(10):
+        f = rng.uniform(-6, 6, (10, 3))
+        p = rng.uniform(-0.05, 0.05, (10, 3)) + CENTER
+        q = Q_MID + 0.1 * rng.standard_normal(56)
+        out = res.compute(q, q, f, p, _jacobians(k))
+        prob = out.problem
+        x = out.dq_raw[prob.joints]
+        full = BoxQPSolver().solve(*prob.qp, x0=x).x
+        local = BoxQPSolver().solve(*prob.local_qp, x0=x).x
+        s = out.balance_scale
+        scales.append(s)
+        np.testing.assert_allclose(x, local + s * (full - local), atol=1e-9)
+        act = out.contact.active
+        p_x = (prob.predicted_forces - prob.force_sensitivity @ x)[act]
+        p_loc = (prob.predicted_forces - prob.force_sensitivity @ local)[act]
+        assert np.all(p_x <= np.maximum(cfg.f_max, p_loc) + 1e-9)
+        assert np.all(p_x >= np.minimum(cfg.f_min, p_loc) - 1e-9)
+    assert min(scales) < 1.0  # the guard was exercised
 
 
 def test_nan_inputs_never_reach_the_command():
@@ -195,8 +233,19 @@ def test_pd_opens_only_the_overloaded_finger_flexion_joints():
 
 
 def test_force_window_errors_and_release_saturation():
-    r = force_window_errors(np.array([0.5, 2.0, 9.0, -5.0]), 1.0, 6.0, 0.2)
-    np.testing.assert_allclose(r, [-0.5, 0.0, 3.0, -0.8])
+    r = force_window_errors(np.array([0.5, 2.0, 9.0, 6.0, 1.0]), 1.0, 6.0)
+    np.testing.assert_allclose(r, [-0.5, 0.0, 3.0, 0.0, 0.0])
+    # A tip below f_min is pulled towards it (by at most (f_min - f_release) / K_i beyond the
+    # operator's command, so that an operator who opens the hand releases the object).
+    cfg = ResidualConfig(method="force_tracking", force_gain=1.0)
+    f = np.zeros((10, 3))
+    f[RIGHT_THUMB] = [0.0, 0.0, 0.5]  # in contact, under f_min
+    res = TactileResidual(cfg)
+    J = _jacobians()
+    out = _tick(res, f, J=J)
+    K = out.problem.stiffness[RIGHT_THUMB]
+    dx = J[RIGHT_THUMB] @ out.dq
+    assert dx @ np.array([0.0, 0.0, 1.0]) == pytest.approx(-(cfg.f_min - 0.5) / K, rel=0.05)
 
 
 def test_unknown_method_lists_valid_names():

@@ -35,7 +35,8 @@ def _plant_forces(q_cmd: np.ndarray, J: np.ndarray, k_true: float, squeeze: floa
 
 
 def _close_loop(method: str, k_ratio: float, ticks: int = 60):
-    cfg = ResidualConfig(method=method)
+    # A constant model stiffness, so that the plant's K_true / K_F ratio is what is tested.
+    cfg = ResidualConfig(method=method, stiffness_model="constant")
     res = TactileResidual(cfg)
     J = _jacobians()
     k_true = k_ratio * cfg.stiffness
