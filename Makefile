@@ -4,12 +4,25 @@ PY := .venv/bin/python
 export HF_HUB_OFFLINE ?= 1
 export MUJOCO_GL ?= egl
 
-.PHONY: setup demo test lint bench
+.PHONY: setup demo sim-demo test lint bench
 
 setup:
 	bash scripts/bootstrap.sh
 
+# Two scripted ball-assembly episodes with the dexteleop residual: LeRobot dataset, MCAP raw
+# streams and a Rerun recording under outputs/ (replaced on every run).
+DEMO := outputs/dexteleop_demo
 demo: setup
+	rm -rf $(DEMO)
+	$(PY) -m dexteleop.collector.record.record_cli \
+	  --robot.type=dexteleop_bimanual --robot.task=ball_assembly \
+	  --robot.cameras='{head: {width: 320, height: 240, fps: 30}, left_wrist: {width: 320, height: 240, fps: 30}, right_wrist: {width: 320, height: 240, fps: 30}}' \
+	  --teleop.type=dexteleop_quest --teleop.source=scripted --teleop.residual.method=dexteleop \
+	  --dataset.repo_id=local/dexteleop_demo --dataset.root=$(DEMO)/dataset \
+	  --dataset.num_episodes=2 --dataset.episode_time_s=14 --dataset.reset_time_s=1 \
+	  --rrd_path=$(DEMO)/dexteleop_demo.rrd
+
+sim-demo: setup
 	$(PY) -m dexteleop.robots.sim.sim_demo --seconds 4 --output outputs/sim_demo.rrd
 
 test: setup
@@ -22,4 +35,4 @@ lint: setup
 	$(PY) -m ruff format --check dexteleop tests benchmarks
 
 bench: setup
-	$(PY) benchmarks/bench_sim.py
+	for b in benchmarks/bench_*.py; do $(PY) $$b || exit 1; done

@@ -147,6 +147,17 @@ class DexTeleopQuest(Teleoperator):
             self.source.connect()
         self._reset_state()
 
+    def on_episode_start(
+        self, index: int, layout: dict[str, NDArray[np.float64]] | None = None
+    ) -> None:
+        """Record-loop hook: episode ``index`` starts (see :meth:`prepare_episode`)."""
+        self.prepare_episode(layout)
+
+    @property
+    def force_window(self) -> tuple[float, float]:
+        """The residual's safe fingertip force window ``(f_min, f_max)`` [N]."""
+        return (self.config.residual.f_min, self.config.residual.f_max)
+
     def engage(self) -> None:
         """Start following the operator (the command ramps from the measured pose)."""
         if not self.engaged:

@@ -140,6 +140,16 @@ class DexTeleopBimanual(Robot):
         assert self.limiter is not None
         self.limiter.reset(self.sim.joint_positions())
 
+    def scene_layout(self) -> dict[str, NDArray[np.float64]] | None:
+        """Where the simulated task's objects start (world, m), or None without a task.
+
+        This is what an operator sees on the table; control code gets it only through
+        the operator (the scripted operator plans from it), never from the simulator.
+        """
+        self._require_connected()
+        task = self.sim.task
+        return task.initial_keypoints() if hasattr(task, "initial_keypoints") else None
+
     # ------------------------------------------------------------------ runtime
     def get_observation(self) -> dict[str, Any]:
         self._require_connected()

@@ -1,0 +1,238 @@
+"""The recording loop: control at a fixed rate, feedback every tick, episodes and resets.
+
+Per tick: ``obs = robot.get_observation()``; ``teleop.send_feedback(obs)`` (the residual
+sees the latest joints and tactile); ``action = teleop.get_action()``;
+``robot.send_action(action)``; then the frame (observation, ``teleop.last_step``, task)
+goes to the :class:`EpisodeWriter` and the viewer.
+
+Ticks follow a fixed schedule; a tick that overruns by more than a whole period skips the
+missed slots (counted as dropped frames, together with any frame the video encoder drops)
+and re-anchors the schedule instead of bursting to catch up.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from dexteleop.collector.record.episode_control import EpisodeControl
+from dexteleop.collector.record.status_line import RecordStatus, StatusLine
+from dexteleop.datasets.dataset_schema import FORCE_KEYS, JOINT_KEYS
+from dexteleop.datasets.episode_writer import EpisodeWriter, SavedEpisode
+from dexteleop.datasets.teleop_step import TeleopStep
+from dexteleop.errors import RecordingError
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass
+class PhaseResult:
+    """One episode or reset period."""
+
+    ticks: int = 0
+    duration_s: float = 0.0
+    dropped: int = 0
+    peak_force: float = 0.0
+    tick_times_s: list[float] = field(default_factory=list)
+
+    @property
+    def loop_hz(self) -> float:
+        return self.ticks / self.duration_s if self.duration_s > 0 else 0.0
+
+
+@dataclass
+class RecordSummary:
+    """What a recording session did."""
+
+    saved: list[SavedEpisode] = field(default_factory=list)
+    rerecorded: int = 0
+    stopped_early: bool = False
+    episodes: list[PhaseResult] = field(default_factory=list)
+
+
+class RecordLoop:
+    """Runs episodes of teleoperation at ``fps`` and records them.
+
+    Args:
+        robot: a connected LeRobot ``Robot`` (``reset()`` is called between episodes when
+            it has one: the sim puts the scene back).
+        teleop: a connected ``Teleoperator``; its ``last_step`` (a :class:`TeleopStep`)
+            is read after every ``get_action``. ``on_episode_start(index)`` is called when
+            present. Without ``last_step`` the action is recorded as ``q_tele = q_final``.
+        writer: where episodes go (None: teleoperate without recording).
+        fps: control rate [Hz].
+        num_episodes, episode_time_s, reset_time_s: session shape [s].
+        task: task text of every frame.
+        viewer: optional object with ``log_tick(t, observation, step, q_sent)``.
+        control: episode control (keyboard listener and gestures feed it).
+        status: live status line.
+        clock, sleep: time source [s] and sleep, replaceable in tests.
+    """
+
+    def __init__(
+        self,
+        robot: Any,
+        teleop: Any,
+        writer: EpisodeWriter | None,
+        *,
+        fps: int,
+        num_episodes: int,
+        episode_time_s: float,
+        reset_time_s: float,
+        task: str,
+        viewer: Any | None = None,
+        control: EpisodeControl | None = None,
+        status: StatusLine | None = None,
+        clock: Callable[[], float] = time.perf_counter,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
+        self.robot = robot
+        self.teleop = teleop
+        self.writer = writer
+        self.fps = fps
+        self.period = 1.0 / fps
+        self.num_episodes = num_episodes
+        self.episode_time_s = episode_time_s
+        self.reset_time_s = reset_time_s
+        self.task = task
+        self.viewer = viewer
+        self.control = control or EpisodeControl()
+        self.status_line = status or StatusLine(enabled=False)
+        self.clock = clock
+        self.sleep = sleep
+        self.on_saved: Callable[[SavedEpisode], None] | None = None
+
+    # ----------------------------------------------------------------- session
+    def run(self) -> RecordSummary:
+        """Record ``num_episodes`` episodes (fewer if stopped); returns the summary."""
+        summary = RecordSummary()
+        done = self.writer.num_episodes if self.writer is not None else 0
+        target = done + self.num_episodes
+        while done < target:
+            self._start_episode(done)
+            result = self.run_phase(record=True, duration_s=self.episode_time_s, episode=done)
+            summary.episodes.append(result)
+            rerecord = self.control.rerecord
+            if self.writer is not None:
+                if rerecord:
+                    n = self.writer.discard_episode()
+                    logger.info("episode %d re-recorded: %d frames discarded", done, n)
+                    summary.rerecorded += 1
+                elif self.writer.pending_frames:
+                    saved = self.writer.save_episode(
+                        {
+                            "dropped_frames": result.dropped,
+                            "peak_force_n": round(result.peak_force, 4),
+                            "loop_hz": round(result.loop_hz, 3),
+                        }
+                    )
+                    summary.saved.append(saved)
+                    if self.on_saved is not None:
+                        self.on_saved(saved)
+                    done += 1
+            elif not rerecord:
+                done += 1
+            if self.control.quit:
+                summary.stopped_early = done < target
+                break
+            if (done < target or rerecord) and self.reset_time_s > 0:
+                self._reset_scene()
+                self.run_phase(record=False, duration_s=self.reset_time_s, episode=done)
+                if self.control.quit:
+                    summary.stopped_early = True
+                    break
+        self.status_line.end_line()
+        return summary
+
+    def _start_episode(self, index: int) -> None:
+        self.control.new_phase()
+        hook = getattr(self.teleop, "on_episode_start", None)
+        if callable(hook):
+            # A simulated scene tells the operator where its objects are (what a person
+            # sees on the table); real robots have no such layout.
+            layout_fn = getattr(self.robot, "scene_layout", None)
+            layout = layout_fn() if callable(layout_fn) else None
+            hook(index, layout) if layout is not None else hook(index)
+
+    def _reset_scene(self) -> None:
+        reset = getattr(self.robot, "reset", None)
+        if callable(reset):
+            reset()
+
+    # ------------------------------------------------------------------- phase
+    def run_phase(self, record: bool, duration_s: float, episode: int) -> PhaseResult:
+        """Run ticks for ``duration_s`` or until a request ends the phase."""
+        self.control.new_phase()
+        res = PhaseResult()
+        status = RecordStatus(
+            phase="record" if record else "reset",
+            episode=episode,
+            num_episodes=self.num_episodes,
+            duration_s=duration_s,
+        )
+        n_ticks = round(duration_s * self.fps)
+        t_start = self.clock()
+        deadline = t_start
+        while res.ticks < n_ticks and not self.control.end_phase:
+            t0 = self.clock()
+            step, obs = self.tick(record)
+            res.ticks += 1
+            t1 = self.clock()
+            res.tick_times_s.append(t1 - t0)
+            if step is not None:
+                # Gesture events are already in the episode MCAP (written with the step).
+                self.control.on_gestures(step.events)
+            forces = np.fromiter((obs[k] for k in FORCE_KEYS), float, len(FORCE_KEYS))
+            peak = float(np.linalg.norm(forces.reshape(-1, 3), axis=1).max())
+            res.peak_force = max(res.peak_force, peak)
+            deadline += self.period
+            late = t1 - deadline
+            if late > self.period:
+                missed = int(late // self.period)
+                res.dropped += missed
+                deadline += missed * self.period
+            elif late < 0:
+                self.sleep(-late)
+            elapsed = self.clock() - t_start
+            status.elapsed_s = elapsed
+            status.loop_hz = res.ticks / elapsed if elapsed > 0 else 0.0
+            status.dropped = res.dropped + (
+                self.writer.video_dropped_frames if (record and self.writer) else 0
+            )
+            status.peak_force = res.peak_force
+            status.latency_ms = 1e3 * (step.latency if step is not None else 0.0)
+            self.status_line.update(status)
+        if record and self.writer is not None:
+            res.dropped += self.writer.video_dropped_frames
+        res.duration_s = self.clock() - t_start
+        status.dropped = res.dropped
+        self.status_line.update(status, force=True)
+        return res
+
+    def tick(self, record: bool) -> tuple[TeleopStep | None, dict[str, Any]]:
+        """One control tick; returns the teleop step and the observation."""
+        obs = self.robot.get_observation()
+        self.teleop.send_feedback(obs)
+        action = self.teleop.get_action()
+        step = getattr(self.teleop, "last_step", None)
+        if step is None:
+            try:
+                q = np.array([float(action[k]) for k in JOINT_KEYS])
+            except KeyError as e:
+                raise RecordingError(f"teleop action lacks {e.args[0]!r}") from None
+            step = TeleopStep.passthrough(q)
+        elif not isinstance(step, TeleopStep):
+            raise RecordingError(
+                f"teleop.last_step is a {type(step).__name__}; expected a TeleopStep"
+            )
+        sent = self.robot.send_action(action)
+        if record and self.writer is not None:
+            self.writer.add_frame(obs, step, self.task)
+        if self.viewer is not None:
+            self.viewer.log_tick(obs, step, sent)
+        return step, obs

@@ -1,0 +1,362 @@
+"""Rerun views of a recording: robot geometry posed by FK, human hands, tactile, plots, cameras.
+
+Entity layout (see :func:`make_blueprint`):
+
+- ``world/scene``: static table, bench (MuJoCo world geoms); ``world/robot/{capsules,boxes,
+  cylinders,spheres}``: the robot's MuJoCo geoms, posed each tick by MuJoCo forward
+  kinematics from the 56 measured joints;
+- ``world/human/<side>/{joints,bones}``: tracked hand joints in the robot world;
+- ``world/tactile/{forces,contacts}``: force arrows at the contact points;
+- ``plots/joints/<branch>/<joint>``: ``q_tele`` against ``q_final`` [rad];
+- ``plots/force/<tip>``: ``|f|`` with the ``[f_min, f_max]`` window [N];
+- ``cameras/<camera>``: camera images.
+
+Headless use never waits for a display: :func:`open_recording` writes an ``.rrd`` and/or
+serves gRPC for a remote viewer; it spawns a viewer only when asked and a display exists.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+from numpy.typing import NDArray
+
+from dexteleop.datasets.teleop_step import TeleopStep
+from dexteleop.errors import ConfigError
+from dexteleop.robots.models.bimanual_constants import BRANCH_SLICES, FINGERTIPS, JOINT_NAMES
+
+logger = logging.getLogger(__name__)
+
+FORCE_ARROW_SCALE = 0.02  # m per N: a 5 N force draws as a 10 cm arrow
+TIMELINE = "time"
+BRANCHES: dict[str, slice] = {
+    "left_arm": slice(0, 6),
+    "left_hand": slice(6, 28),
+    "right_arm": slice(28, 34),
+    "right_hand": slice(34, 56),
+}
+assert BRANCH_SLICES["left"].stop == 28
+
+# OpenXR hand bones as joint-index chains: wrist -> each finger's tip (palm 0, wrist 1).
+HAND_CHAINS: tuple[tuple[int, ...], ...] = (
+    (1, 2, 3, 4, 5),
+    *((1, *range(s, s + 5)) for s in (6, 11, 16, 21)),
+)
+_SIDE_COLORS = {"left": (60, 140, 255), "right": (255, 120, 60)}
+
+
+class RobotGeometry:
+    """The robot's MuJoCo geoms as Rerun primitives, posed by MuJoCo forward kinematics.
+
+    Args:
+        model: a compiled scene with the 56 canonical joints (default: the built-in scene).
+    """
+
+    def __init__(self, model: mujoco.MjModel | None = None) -> None:
+        if model is None:
+            from dexteleop.robots.models.bimanual_scene import build_bimanual_spec
+
+            model = build_bimanual_spec().compile()
+        self.model = model
+        self.data = mujoco.MjData(model)
+        joint_ids = [model.joint(n).id for n in JOINT_NAMES]
+        self._qpos_idx = model.jnt_qposadr[joint_ids]
+        G = mujoco.mjtGeom
+        self._kinds: dict[str, NDArray[np.int64]] = {}
+        self._static: dict[str, NDArray[np.int64]] = {}
+        kind_of = {
+            int(G.mjGEOM_CAPSULE): "capsules",
+            int(G.mjGEOM_BOX): "boxes",
+            int(G.mjGEOM_CYLINDER): "cylinders",
+            int(G.mjGEOM_SPHERE): "spheres",
+        }
+        moving: dict[str, list[int]] = {}
+        static: dict[str, list[int]] = {}
+        self.skipped = 0
+        for g in range(model.ngeom):
+            kind = kind_of.get(int(model.geom_type[g]))
+            if kind is None:  # planes and meshes are not drawn
+                self.skipped += 1
+                continue
+            (static if model.geom_bodyid[g] == 0 else moving).setdefault(kind, []).append(g)
+        self._kinds = {k: np.array(v) for k, v in moving.items()}
+        self._static = {k: np.array(v) for k, v in static.items()}
+
+    def _pose(self, geoms: NDArray[np.int64]) -> tuple[NDArray, NDArray]:
+        pos = self.data.geom_xpos[geoms].copy()
+        quats = np.empty((len(geoms), 4))
+        for i, g in enumerate(geoms):
+            mujoco.mju_mat2Quat(quats[i], self.data.geom_xmat[g])
+        return pos, quats[:, [1, 2, 3, 0]]  # Rerun wants (x, y, z, w)
+
+    def _archetype(self, kind: str, geoms: NDArray[np.int64]) -> Any:
+        m = self.model
+        pos, quat = self._pose(geoms)
+        size = m.geom_size[geoms]
+        colors = (np.clip(m.geom_rgba[geoms], 0, 1) * 255).astype(np.uint8)
+        if kind == "capsules":
+            # Rerun's capsule starts at its first hemisphere centre and runs along local +Z.
+            axis = self.data.geom_xmat[geoms].reshape(-1, 3, 3)[:, :, 2]
+            return rr.Capsules3D(
+                lengths=2 * size[:, 1],
+                radii=size[:, 0],
+                translations=pos - axis * size[:, 1:2],
+                quaternions=quat,
+                colors=colors,
+            )
+        if kind == "cylinders":
+            return rr.Cylinders3D(
+                lengths=2 * size[:, 1],
+                radii=size[:, 0],
+                centers=pos,
+                quaternions=quat,
+                colors=colors,
+            )
+        if kind == "boxes":
+            return rr.Boxes3D(
+                half_sizes=size, centers=pos, quaternions=quat, colors=colors, fill_mode="solid"
+            )
+        return rr.Ellipsoids3D(
+            half_sizes=np.repeat(size[:, :1], 3, axis=1),
+            centers=pos,
+            colors=colors,
+            fill_mode="solid",
+        )
+
+    def set_joints(self, q: NDArray[np.float64]) -> None:
+        """Run forward kinematics at joint positions ``q`` (56,) [rad]."""
+        self.data.qpos[self._qpos_idx] = q
+        mujoco.mj_kinematics(self.model, self.data)
+
+    def static_archetypes(self) -> dict[str, Any]:
+        mujoco.mj_kinematics(self.model, self.data)
+        return {k: self._archetype(k, g) for k, g in self._static.items()}
+
+    def archetypes(self, q: NDArray[np.float64]) -> dict[str, Any]:
+        """Posed primitives of the moving robot geoms, by kind."""
+        self.set_joints(q)
+        return {k: self._archetype(k, g) for k, g in self._kinds.items()}
+
+
+def make_blueprint(cameras: Sequence[str]) -> rrb.Blueprint:
+    """3D robot view and cameras on the left, force and joint plots on the right."""
+    left: list[Any] = [rrb.Spatial3DView(origin="world", name="Robot and hands")]
+    if cameras:
+        left.append(
+            rrb.Horizontal(*[rrb.Spatial2DView(origin=f"cameras/{c}", name=c) for c in cameras])
+        )
+    joints = rrb.Tabs(
+        *[
+            rrb.TimeSeriesView(origin=f"plots/joints/{b}", name=f"{b}: q_tele vs q_final [rad]")
+            for b in BRANCHES
+        ]
+    )
+    right = rrb.Vertical(
+        rrb.TimeSeriesView(origin="plots/force", name="Fingertip force |f| and [f_min, f_max] [N]"),
+        joints,
+    )
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(*left, row_shares=[3, 1][: len(left)]), right, column_shares=[3, 2]
+        ),
+        collapse_panels=True,
+    )
+
+
+def has_display() -> bool:
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def open_recording(
+    app_id: str,
+    *,
+    rrd_path: str | Path | None = None,
+    mode: str = "none",
+    url: str | None = None,
+    blueprint: rrb.Blueprint | None = None,
+) -> tuple[rr.RecordingStream, str | None]:
+    """A recording stream with the requested sinks; returns it and the serve URL if any.
+
+    ``mode``: ``none`` (file only), ``auto`` (spawn with a display, else serve), ``spawn``,
+    ``serve`` (gRPC server a remote viewer connects to) or ``connect`` (to ``url``).
+    Never blocks waiting for a display: ``spawn`` without one falls back to ``serve``.
+    """
+    rec = rr.RecordingStream(app_id)
+    if mode == "auto":
+        mode = "spawn" if has_display() else "serve"
+    if mode == "spawn" and not has_display():
+        logger.warning("no display for a Rerun viewer: serving for a remote viewer instead")
+        mode = "serve"
+    served = None
+    if mode == "serve":
+        served = rec.serve_grpc(default_blueprint=blueprint)
+        if rrd_path is not None:
+            logger.warning("--rrd_path is ignored while serving; save from the viewer instead")
+    else:
+        sinks: list[Any] = []
+        if rrd_path is not None:
+            Path(rrd_path).parent.mkdir(parents=True, exist_ok=True)
+            sinks.append(rr.FileSink(str(rrd_path)))
+        if mode == "spawn":
+            rec.spawn(connect=False, default_blueprint=blueprint)
+            sinks.append(rr.GrpcSink())
+        elif mode == "connect":
+            sinks.append(rr.GrpcSink(url) if url else rr.GrpcSink())
+        elif mode != "none":
+            raise ConfigError(f"viewer mode {mode!r}; expected none, auto, spawn, serve or connect")
+        if not sinks:
+            raise ConfigError("Rerun recording has no sink: give an .rrd path or a viewer mode")
+        rec.set_sinks(*sinks, default_blueprint=blueprint)
+    if blueprint is not None:
+        rec.send_blueprint(blueprint)
+    return rec, served
+
+
+class RerunView:
+    """Logs robot, hands, tactile, commands and cameras to a Rerun recording stream.
+
+    Args:
+        rec: the recording stream.
+        cameras: camera names (for the blueprint).
+        force_window: ``(f_min, f_max)`` [N] drawn with every force series.
+        image_every: log images every n-th call of :meth:`log_tick` (images dominate cost).
+        geometry: robot geometry (default: the built-in scene).
+        fps: tick rate for :meth:`log_tick`'s time line [Hz].
+    """
+
+    def __init__(
+        self,
+        rec: rr.RecordingStream,
+        cameras: Sequence[str] = (),
+        force_window: tuple[float, float] = (1.0, 6.0),
+        image_every: int = 1,
+        geometry: RobotGeometry | None = None,
+        fps: int = 30,
+    ) -> None:
+        self.rec = rec
+        self.cameras = list(cameras)
+        self.f_min, self.f_max = force_window
+        self.image_every = image_every
+        self.geometry = geometry or RobotGeometry()
+        self.fps = fps
+        self._tick = 0
+        self._log_static()
+
+    def _log_static(self) -> None:
+        rec = self.rec
+        rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for kind, arch in self.geometry.static_archetypes().items():
+            rec.log(f"world/scene/{kind}", arch, static=True)
+        for branch, sl in BRANCHES.items():
+            for name in JOINT_NAMES[sl]:
+                rec.log(
+                    f"plots/joints/{branch}/{name}",
+                    rr.SeriesLines(
+                        names=["q_tele", "q_final"], colors=[(90, 170, 255), (255, 90, 90)]
+                    ),
+                    static=True,
+                )
+        for tip in FINGERTIPS:
+            rec.log(
+                f"plots/force/{tip}",
+                rr.SeriesLines(
+                    names=["|f|", "f_min", "f_max"],
+                    colors=[(240, 200, 40), (120, 120, 120), (200, 60, 60)],
+                    widths=[2.0, 1.0, 1.0],
+                ),
+                static=True,
+            )
+
+    # -------------------------------------------------------------- pieces
+    def set_time(self, t: float, frame: int | None = None) -> None:
+        self.rec.set_time(TIMELINE, duration=t)
+        if frame is not None:
+            self.rec.set_time("frame", sequence=frame)
+
+    def log_robot(self, q: NDArray[np.float64]) -> None:
+        for kind, arch in self.geometry.archetypes(np.asarray(q, float)).items():
+            self.rec.log(f"world/robot/{kind}", arch)
+
+    def log_tactile(self, force: NDArray[np.float64], contact: NDArray[np.float64]) -> None:
+        """Force (10, 3) [N] at contact points (10, 3) [m]; plus the force series."""
+        force = np.asarray(force, float).reshape(-1, 3)
+        contact = np.asarray(contact, float).reshape(-1, 3)
+        mag = np.linalg.norm(force, axis=1)
+        on = mag > 1e-6
+        self.rec.log(
+            "world/tactile/forces",
+            rr.Arrows3D(
+                origins=contact[on], vectors=FORCE_ARROW_SCALE * force[on], colors=(240, 200, 40)
+            ),
+        )
+        self.rec.log(
+            "world/tactile/contacts", rr.Points3D(contact, radii=0.004, labels=list(FINGERTIPS))
+        )
+        for tip, m in zip(FINGERTIPS, mag, strict=True):
+            self.rec.log(f"plots/force/{tip}", rr.Scalars([m, self.f_min, self.f_max]))
+
+    def log_command(self, q_tele: NDArray[np.float64], q_final: NDArray[np.float64]) -> None:
+        for branch, sl in BRANCHES.items():
+            for name, a, b in zip(JOINT_NAMES[sl], q_tele[sl], q_final[sl], strict=True):
+                self.rec.log(f"plots/joints/{branch}/{name}", rr.Scalars([a, b]))
+
+    def log_hands(
+        self, joints: NDArray[np.float64], valid: NDArray[np.bool_], root: str = "world/human"
+    ) -> None:
+        """Hand joints (2, 26, 3) [m]; an untracked hand is cleared."""
+        for k, side in enumerate(("left", "right")):
+            if not valid[k]:
+                self.rec.log(f"{root}/{side}", rr.Clear(recursive=True))
+                continue
+            p = np.asarray(joints[k], float)
+            color = _SIDE_COLORS[side]
+            self.rec.log(f"{root}/{side}/joints", rr.Points3D(p, radii=0.005, colors=color))
+            self.rec.log(
+                f"{root}/{side}/bones",
+                rr.LineStrips3D([p[list(c)] for c in HAND_CHAINS], colors=color),
+            )
+
+    def log_images(self, images: Mapping[str, NDArray[np.uint8]]) -> None:
+        for name, img in images.items():
+            self.rec.log(f"cameras/{name}", rr.Image(img))
+
+    # ---------------------------------------------------------------- ticks
+    def log_tick(self, observation: Mapping[str, Any], step: TeleopStep, sent: Any = None) -> None:
+        """Log one live control tick (time = tick / fps)."""
+        from dexteleop.datasets.dataset_schema import CONTACT_KEYS, FORCE_KEYS, JOINT_KEYS
+
+        self.set_time(self._tick / self.fps, self._tick)
+        q = np.fromiter((observation[k] for k in JOINT_KEYS), float, len(JOINT_KEYS))
+        force = np.fromiter((observation[k] for k in FORCE_KEYS), float, len(FORCE_KEYS))
+        contact = np.fromiter((observation[k] for k in CONTACT_KEYS), float, len(CONTACT_KEYS))
+        self.log_robot(q)
+        self.log_tactile(force, contact)
+        self.log_command(step.q_tele, step.q_final)
+        self.log_hands(step.human_joints, step.human_valid)
+        if self._tick % self.image_every == 0:
+            self.log_images({c: observation[c] for c in self.cameras if c in observation})
+        self._tick += 1
+
+    def log_frame_arrays(
+        self,
+        t: float,
+        frame: int,
+        arrays: Mapping[str, NDArray],
+        images: Mapping[str, NDArray[np.uint8]] | None = None,
+    ) -> None:
+        """Log one dataset frame (``dataset_schema.frame_arrays`` output) at time ``t`` [s]."""
+        self.set_time(t, frame)
+        self.log_robot(arrays["q"])
+        self.log_tactile(arrays["force"], arrays["contact"])
+        self.log_command(arrays["q_tele"], arrays["q_final"])
+        self.log_hands(arrays["human_joints"], arrays["human_valid"])
+        if images:
+            self.log_images(images)

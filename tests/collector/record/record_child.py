@@ -1,0 +1,19 @@
+"""Child process for the kill -9 test: ``dexteleop-record`` with the playback test double.
+
+The double is given by import path: importing ``playback_teleop`` registers
+``--teleop.type=playback_double``, and LeRobot's factory finds ``PlaybackTeleop`` in it.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+import playback_teleop  # noqa: F401  (registers the teleop type)
+
+from dexteleop.collector.record.record_cli import main
+
+if __name__ == "__main__":
+    main()

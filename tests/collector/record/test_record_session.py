@@ -1,0 +1,118 @@
+"""The record loop on the simulated robot with the playback test double.
+
+Covers: feedback every tick, gesture re-record discards, timers drive episodes, the stock
+loader reads the result, the MCAP per episode, the .rrd, and draccus flag parsing.
+"""
+
+from __future__ import annotations
+
+import io
+
+import draccus
+import numpy as np
+import pytest
+from lerobot.datasets.lerobot_dataset import LeRobotDataset
+from playback_teleop import PlaybackTeleop, PlaybackTeleopConfig
+
+from dexteleop.collector.record.episode_control import EpisodeControl
+from dexteleop.collector.record.record_cli import record
+from dexteleop.collector.record.record_config import DexTeleopRecordConfig, RecordDatasetConfig
+from dexteleop.collector.record.status_line import RecordStatus, StatusLine
+from dexteleop.datasets.episode_writer import read_episode_records
+from dexteleop.errors import ConfigError
+from dexteleop.robots import DexTeleopBimanualConfig, SimCameraConfig
+
+REPO = "local/record_test"
+
+
+def _cfg(root, **kw) -> DexTeleopRecordConfig:
+    robot = DexTeleopBimanualConfig(cameras={"head": SimCameraConfig(64, 48)})
+    ds = RecordDatasetConfig(
+        repo_id=REPO,
+        root=root,
+        num_episodes=2,
+        episode_time_s=0.5,
+        reset_time_s=0.1,
+        single_task="sway",
+    )
+    return DexTeleopRecordConfig(robot=robot, dataset=ds, keyboard=False, **kw)
+
+
+def test_session_with_gesture_rerecord(tmp_path):
+    import rerun.experimental as rrx
+
+    root = tmp_path / "ds"
+    rrd = tmp_path / "view.rrd"
+    teleop = PlaybackTeleop(PlaybackTeleopConfig(events="5:rerecord"))
+    summary = record(_cfg(root, rrd_path=rrd), teleop=teleop)
+    assert summary.rerecorded == 1
+    assert [s.length for s in summary.saved] == [15, 15]
+    assert teleop.episode_starts == [0, 0, 1]  # episode 0 started twice (re-recorded)
+    assert teleop.feedback_count == teleop.tick  # feedback on every tick
+    ds = LeRobotDataset(REPO, root=root)
+    assert ds.num_episodes == 2 and len(ds) == 30
+    item = ds[0]
+    np.testing.assert_allclose(
+        (item["action"] - item["teleop.q_tele"]).numpy(), item["teleop.dq"].numpy(), atol=1e-6
+    )
+    assert float(item["teleop.latency"]) == pytest.approx(0.012)
+    assert [r["mcap"] for r in read_episode_records(root)] == [
+        "raw/episode_000000.mcap",
+        "raw/episode_000001.mcap",
+    ]
+    assert sorted(p.name for p in (root / "raw").iterdir()) == [
+        "episode_000000.mcap",
+        "episode_000001.mcap",
+    ]
+    paths = {str(p) for p in rrx.RrdReader(str(rrd)).store().schema().entity_paths()}
+    for expected in ("/world/robot/capsules", "/world/tactile/forces", "/cameras/head"):
+        assert expected in paths, sorted(paths)[:20]
+
+
+def test_draccus_flags_and_teleop_registry(tmp_path):
+    args = [
+        "--robot.type=dexteleop_bimanual",
+        "--robot.cameras={}",
+        "--teleop.type=playback_double",
+        "--teleop.events=3:stop",
+        f"--dataset.root={tmp_path / 'ds'}",
+        "--dataset.repo_id=local/flags",
+        "--dataset.num_episodes=3",
+        "--dataset.episode_time_s=2",
+        "--dataset.reset_time_s=0",
+        "--dataset.single_task=hello",
+        "--dataset.vcodec=h264",
+        "--resume=false",
+        "--display_data=false",
+        f"--rrd_path={tmp_path / 'x.rrd'}",
+    ]
+    cfg = draccus.parse(DexTeleopRecordConfig, args=args)
+    assert isinstance(cfg.teleop, PlaybackTeleopConfig) and cfg.teleop.events == "3:stop"
+    assert cfg.dataset.num_episodes == 3 and cfg.dataset.push_to_hub is False
+    assert cfg.robot.cameras == {}
+    with pytest.raises(ConfigError, match=r"robot\.fps"):
+        DexTeleopRecordConfig(dataset=RecordDatasetConfig(fps=15))
+
+
+def test_keyboard_and_gesture_mapping():
+    c = EpisodeControl()
+    c.on_key("right")
+    assert c.end_phase and not c.rerecord and not c.quit
+    c.new_phase()
+    c.on_key("r")
+    assert c.rerecord
+    c.new_phase()
+    c.on_gestures(["stop"])
+    assert c.end_phase and not c.rerecord
+    c.on_key("esc")
+    assert c.quit
+    c.new_phase()
+    assert c.quit and not c.end_phase
+
+
+def test_status_line_text():
+    out = io.StringIO()
+    line = StatusLine(out, log_every_s=0.0)
+    line.update(RecordStatus("record", 1, 4, 12.3, 60, 29.9, 2, 4.25, 11.0))
+    assert "ep 2/4" in out.getvalue() and "29.9 Hz" in out.getvalue()
+    assert "dropped 2" in out.getvalue() and "peak  4.25 N" in out.getvalue()
