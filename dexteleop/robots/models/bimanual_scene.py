@@ -80,6 +80,10 @@ def build_bimanual_spec(config: BimanualSceneConfig | None = None) -> mujoco.MjS
     # Fast offscreen rendering: no shadows, no multisampling; reflections are off per material.
     spec.visual.quality.shadowsize = 0
     spec.visual.quality.offsamples = 0
+    # Coarser tessellation of capsules and spheres: about half the CPU rasterisation time
+    # (software EGL) for little visible difference at camera resolution.
+    spec.visual.quality.numslices = 12
+    spec.visual.quality.numstacks = 6
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
     spec.stat.center = (0.1, 0.0, 0.9)

@@ -127,7 +127,14 @@ class BimanualSim:
         width, height = self.camera_sizes[camera]
         renderer = self._renderers.get((width, height))
         if renderer is None:
-            renderer = mujoco.Renderer(self.model, height=height, width=width)
+            try:
+                renderer = mujoco.Renderer(self.model, height=height, width=width)
+            except mujoco.FatalError as exc:
+                raise ModelError(
+                    f"cannot create an offscreen renderer ({exc}); on a headless machine set "
+                    "MUJOCO_GL=egl before mujoco is first imported (importing dexteleop first "
+                    "does this)"
+                ) from None
             self._renderers[(width, height)] = renderer
         renderer.update_scene(self.data, camera=camera)
         return renderer.render()
