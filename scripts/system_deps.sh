@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # Install the Debian packages the tests use: Chromium (the headset page is tested in a real
-# browser, driven by Playwright), the EGL/Mesa libraries MuJoCo renders with, and FFmpeg. Without
-# root or apt, print
-# what is missing; the tests that need it then skip with a reason.
+# browser, driven by Playwright), the EGL/Mesa libraries MuJoCo renders with, and FFmpeg.
+# Without root or apt, print what is missing; the tests that need it then skip with a reason.
 set -euo pipefail
 need=()
 command -v chromium >/dev/null 2>&1 || need+=(chromium)
