@@ -87,6 +87,32 @@ def kkt_residual(
     return KKTResidual(primal, stationarity, float(np.max(comp, initial=0.0)))
 
 
+def validate_box_qp(
+    H: ArrayLike, g: ArrayLike, lower: ArrayLike, upper: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Check a box QP's shapes, bounds and Hessian diagonal; returns float arrays.
+
+    Raises:
+        SolverError: naming the received shapes or the violated condition.
+    """
+    H = np.asarray(H, dtype=float)
+    g = np.asarray(g, dtype=float)
+    lo = np.asarray(lower, dtype=float)
+    hi = np.asarray(upper, dtype=float)
+    n = g.shape[0]
+    if H.shape != (n, n) or lo.shape != (n,) or hi.shape != (n,):
+        raise SolverError(
+            f"box QP shapes H={H.shape}, g={g.shape}, lower={lo.shape}, upper={hi.shape}; "
+            f"expected ({n}, {n}) and ({n},)"
+        )
+    if np.any(lo > hi):
+        raise SolverError("box QP lower bound exceeds upper bound; expected lower <= upper")
+    diag = np.diag(H)
+    if n and not np.all(diag > 0.0):
+        raise SolverError(f"box QP Hessian has diagonal min {diag.min():.3g}; expected > 0")
+    return H, g, lo, hi
+
+
 class BoxQPSolver:
     """Scaled projected-Newton box-QP solver (see the module docstring).
 
@@ -111,25 +137,12 @@ class BoxQPSolver:
         x0: ArrayLike | None = None,
     ) -> BoxQPResult:
         """Minimise ``1/2 x'Hx + g'x`` over ``lower <= x <= upper``, warm-started at ``x0``."""
-        H = np.asarray(H, dtype=float)
-        g = np.asarray(g, dtype=float)
-        lo = np.asarray(lower, dtype=float)
-        hi = np.asarray(upper, dtype=float)
+        H, g, lo, hi = validate_box_qp(H, g, lower, upper)
         n = g.shape[0]
-        if H.shape != (n, n) or lo.shape != (n,) or hi.shape != (n,):
-            raise SolverError(
-                f"box QP shapes H={H.shape}, g={g.shape}, lower={lo.shape}, upper={hi.shape}; "
-                f"expected ({n}, {n}) and ({n},)"
-            )
-        if np.any(lo > hi):
-            raise SolverError("box QP lower bound exceeds upper bound; expected lower <= upper")
         if n == 0:
             return BoxQPResult(np.zeros(0), 0, True, 0.0)
-        diag = np.diag(H)
-        if not np.all(diag > 0.0):
-            raise SolverError(f"box QP Hessian has diagonal min {diag.min():.3g}; expected > 0")
         # Jacobi scaling: x = s * y with s = diag(H)^-1/2, so diag(Hs) = 1.
-        s = 1.0 / np.sqrt(diag)
+        s = 1.0 / np.sqrt(np.diag(H))
         Hs = H * np.outer(s, s)
         gs = g * s
         ys_lo = lo / s

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from dexteleop.collector.residual.box_qp import BoxQPResult
+from dexteleop.collector.residual.box_qp import BoxQPResult, validate_box_qp
 from dexteleop.errors import ConfigError, SolverError
 
 
@@ -84,21 +84,11 @@ class ProxsuiteBoxQPSolver:
         x0: ArrayLike | None = None,
     ) -> BoxQPResult:
         """Minimise over the box; ``x0`` is unused (the previous result is the warm start)."""
-        H = np.asarray(H, dtype=float)
-        g = np.asarray(g, dtype=float)
-        lo = np.asarray(lower, dtype=float)
-        hi = np.asarray(upper, dtype=float)
+        H, g, lo, hi = validate_box_qp(H, g, lower, upper)
         n = g.shape[0]
-        if H.shape != (n, n) or lo.shape != (n,) or hi.shape != (n,):
-            raise SolverError(
-                f"box QP shapes H={H.shape}, g={g.shape}, lower={lo.shape}, upper={hi.shape}; "
-                f"expected ({n}, {n}) and ({n},)"
-            )
         if n == 0:
             return BoxQPResult(np.zeros(0), 0, True, 0.0)
         diag = np.diag(H)
-        if not np.all(diag > 0.0):
-            raise SolverError(f"box QP Hessian has diagonal min {diag.min():.3g}; expected > 0")
         # Jacobi scaling x = s * y (unit Hessian diagonal): the absolute tolerance then means
         # the same on finger joints (H ~ 1e-1) as on arm joints (H ~ 1e2).
         s = 1.0 / np.sqrt(diag)
