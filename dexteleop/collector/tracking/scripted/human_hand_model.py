@@ -7,7 +7,11 @@ hand is posed by three grasp parameters in [0, 1]:
 - ``preshape``: 0 flat hand; 1 open power-grasp shape (fingers slightly curled, spread,
   thumb abducted and opposed);
 - ``closure``: finger flexion from the pre-shape (0) to a fist (1);
-- ``pinch``: blends index and thumb towards a thumb-index tip pinch.
+- ``pinch``: blends index and thumb towards a thumb-index tip pinch;
+- ``sphere``: blends the thumb from the power-grasp path (tip curling over the index
+  and middle fingers) to the fingertip-sphere path (tip opposed to the index and
+  middle tips, closing the aperture between them as ``closure`` rises), the grasp used
+  to pick a ball off a table with the fingertips.
 
 Frames follow OpenXR: in every joint frame -Z points along the bone towards the
 fingertip and +Y out of the back of the hand. The right hand is modelled; the left hand
@@ -49,20 +53,30 @@ _RADII_FINGER = (0.011, 0.010, 0.009, 0.008, 0.007)  # metacarpal..tip
 _RADII_THUMB = (0.014, 0.011, 0.010, 0.008)
 _WRIST_RADIUS = 0.02
 _PALM_RADIUS = 0.03
-_THUMB_CACHE: dict[float, tuple[NDArray, NDArray]] = {}
+# Fingertip-sphere grasp: the opposed thumb tip (wrist frame: 6 cm palmar, 6.5 cm along
+# the hand, under the index metacarpal), and the fraction of the way to the index and
+# middle tips it travels as the closure goes from 0 to 1.
+_SPHERE_THUMB = (-0.012, -0.060, -0.065)
+_SPHERE_THUMB_TRAVEL = 0.3
+_THUMB_CACHE: dict[float, tuple[NDArray, NDArray, NDArray]] = {}
 
 
 @dataclass(frozen=True)
 class GraspParams:
-    """Hand shape: pre-shape, closure and pinch, each in [0, 1]."""
+    """Hand shape: pre-shape, closure, pinch and sphere, each in [0, 1]."""
 
     preshape: float = 0.0
     closure: float = 0.0
     pinch: float = 0.0
+    sphere: float = 0.0
 
     def clipped(self) -> GraspParams:
         c = lambda v: float(np.clip(v, 0.0, 1.0))  # noqa: E731
-        return GraspParams(c(self.preshape), c(self.closure), c(self.pinch))
+        return GraspParams(c(self.preshape), c(self.closure), c(self.pinch), c(self.sphere))
+
+    def with_closure(self, closure: float) -> GraspParams:
+        """The same shape at another closure."""
+        return GraspParams(self.preshape, closure, self.pinch, self.sphere)
 
     @staticmethod
     def lerp(a: GraspParams, b: GraspParams, s: float) -> GraspParams:
@@ -70,6 +84,7 @@ class GraspParams:
             a.preshape + s * (b.preshape - a.preshape),
             a.closure + s * (b.closure - a.closure),
             a.pinch + s * (b.pinch - a.pinch),
+            a.sphere + s * (b.sphere - a.sphere),
         )
 
 
@@ -127,13 +142,18 @@ class HumanHandModel:
         x, y = g.preshape * n, g.closure * n
         i, j = min(int(x), n - 1), min(int(y), n - 1)
         fx, fy = x - i, y - j
-        G = self._thumb_grid
-        a = (
-            (1 - fx) * (1 - fy) * G[i, j]
-            + fx * (1 - fy) * G[i + 1, j]
-            + (1 - fx) * fy * G[i, j + 1]
-            + fx * fy * G[i + 1, j + 1]
-        )
+
+        def lookup(G: NDArray) -> NDArray:
+            return (
+                (1 - fx) * (1 - fy) * G[i, j]
+                + fx * (1 - fy) * G[i + 1, j]
+                + (1 - fx) * fy * G[i, j + 1]
+                + fx * fy * G[i + 1, j + 1]
+            )
+
+        a = lookup(self._thumb_grid)
+        if g.sphere > 0:
+            a = (1 - g.sphere) * a + g.sphere * lookup(self._sphere_grid)
         return (1 - g.pinch) * a + g.pinch * self._pinch_thumb
 
     # -- kinematic chains ------------------------------------------------------------
@@ -192,24 +212,38 @@ class HumanHandModel:
         t_fist = mid + np.array([0.0, -0.018, 0.0]) * self.scale
         return (1 - closure) * t_open + closure * t_fist
 
+    def _sphere_thumb_target(self, preshape: float, closure: float) -> NDArray[np.float64]:
+        """Thumb tip goal of the fingertip-sphere grasp: opposed under the palm, moving a
+        little towards the index and middle tips as the fingers close on the object."""
+        g = GraspParams(preshape, closure, 0.0)
+        tips = 0.5 * (
+            self._finger_chain("index", g)[0][-1] + self._finger_chain("middle", g)[0][-1]
+        )
+        opposed = np.asarray(_SPHERE_THUMB) * self.scale
+        return opposed + _SPHERE_THUMB_TRAVEL * closure * (tips - opposed)
+
     def _build_thumb_tables(self) -> None:
         key = round(self.scale, 6)
         if key in _THUMB_CACHE:
-            self._thumb_grid, self._pinch_thumb = _THUMB_CACHE[key]
+            self._thumb_grid, self._pinch_thumb, self._sphere_grid = _THUMB_CACHE[key]
             return
         n = self._grid_n
         grid = np.zeros((n, n, 4))
+        sphere = np.zeros((n, n, 4))
         for i, ps in enumerate(np.linspace(0, 1, n)):
             x0 = self._thumb_nominal(GraspParams(ps, 0.0, 0.0))
             for j, c in enumerate(np.linspace(0, 1, n)):
                 x0 = grid[i, j] = self._solve_thumb(self._thumb_target(ps, c), x0)
+            x0 = self._thumb_nominal(GraspParams(ps, 0.0, 0.0))
+            for j, c in enumerate(np.linspace(0, 1, n)):
+                x0 = sphere[i, j] = self._solve_thumb(self._sphere_thumb_target(ps, c), x0)
         index_tip = self._finger_chain("index", GraspParams(0.3, 0.0, 1.0))[0][-1]
         # Pads touch: the tips stop about a finger thickness apart (palmar of the index).
         pinch = self._solve_thumb(
             index_tip + np.array([0.0, -0.008, 0.004]) * self.scale, grid[n // 2, n // 2]
         )
-        _THUMB_CACHE[key] = (grid, pinch)
-        self._thumb_grid, self._pinch_thumb = grid, pinch
+        _THUMB_CACHE[key] = (grid, pinch, sphere)
+        self._thumb_grid, self._pinch_thumb, self._sphere_grid = grid, pinch, sphere
 
     # -- public ----------------------------------------------------------------------
     def compute_joints(

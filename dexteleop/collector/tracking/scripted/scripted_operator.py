@@ -23,7 +23,7 @@ from dexteleop.collector.tracking.rotations import (
     quat_multiply,
     quat_to_matrix,
 )
-from dexteleop.collector.tracking.scripted.human_hand_model import GraspParams, HumanHandModel
+from dexteleop.collector.tracking.scripted.human_hand_model import HumanHandModel
 from dexteleop.collector.tracking.scripted.operator_imperfections import OperatorImperfections
 from dexteleop.collector.tracking.scripted.operator_script import OperatorScript
 from dexteleop.collector.tracking.tracking_frame import HandFrame, Pose, TrackingFrame
@@ -113,7 +113,7 @@ class ScriptedOperator(TrackingSource):
         wrist, grasp = sample
         # Over-closure: ramps in with the closure, so an open hand is not affected.
         extra = imp.over_closure * min(1.0, grasp.closure / 0.2)
-        grasp = GraspParams(grasp.preshape, grasp.closure + extra, grasp.pinch)
+        grasp = grasp.with_closure(grasp.closure + extra)
         P, Q, radii = self.model.compute_joints(grasp, side)
         e = self._wrist_err[side]
         ang = np.linalg.norm(e[3:])

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from dexteleop.collector.retarget.hand_retargeter import DEFAULT_HAND_SCALE
 from dexteleop.collector.tracking.hand_joints import PALM
 from dexteleop.collector.tracking.rotations import quat_to_matrix
 from dexteleop.collector.tracking.scripted.human_hand_model import GraspParams, HumanHandModel
@@ -21,6 +22,11 @@ from dexteleop.collector.tracking.scripted.operator_script import (
 from dexteleop.errors import ConfigError
 from dexteleop.robots.models.sharpa_wave_constants import Side
 
+# Ball grasp: wrist pitch [rad], how much lower the hand goes than the robot's tip-frame
+# midpoint on the ball centre [m], and the closure added past first contact [closure units].
+_BALL_GRASP_PITCH = 0.5
+_SEAT_DEPTH = 0.025
+_SQUEEZE = 0.0
 OPEN = GraspParams(0.0, 0.0, 0.0)
 PRESHAPE = GraspParams(1.0, 0.0, 0.0)
 # A finger pad's half thickness: the palm surface lies this far below the palm joint, m.
@@ -54,6 +60,24 @@ def _wrist_for(
     return (float(w[0]), float(w[1]), float(w[2]))
 
 
+def sphere_grasp(
+    model: HumanHandModel, side: Side, radius: float, pad: float = 0.005
+) -> tuple[float, NDArray[np.float64]]:
+    """Closure at which a fingertip-sphere grasp first touches a ball of ``radius`` m, and
+    the ball centre at that closure in the wrist frame, m.
+
+    The ball touches when the thumb tip to index/middle tip midpoint distance equals the
+    ball's diameter plus a pad thickness ``pad`` m on each side; the centre is the
+    midpoint of the two.
+    """
+    for c in np.linspace(0.0, 1.0, 201):
+        tips = model.fingertips(GraspParams(1.0, float(c), 0.0, 1.0), side)
+        fingers = 0.5 * (tips[1] + tips[2])
+        if np.linalg.norm(tips[0] - fingers) <= 2.0 * (radius + pad):
+            return float(c), 0.5 * (tips[0] + fingers)
+    raise ConfigError(f"a ball of radius {radius!r} m is too small for a fingertip grasp")
+
+
 def _kf(t: float, pos, quat, grasp: GraspParams, label: str) -> HandKeyframe:
     return HandKeyframe(
         t, tuple(float(x) for x in pos), tuple(float(x) for x in quat), grasp, label
@@ -73,20 +97,26 @@ def ball_assembly_script(
     ball_radius: float,
     holder_position: NDArray | tuple[float, float, float],
     side: Side = "right",
-    hand_scale: float = 1.0,
+    robot_hand_scale: float = DEFAULT_HAND_SCALE,
     lift_height: float = 0.10,
     speed: float = 1.0,
 ) -> OperatorScript:
     """Pick a ball from the table and place it on a holder with one hand.
 
     Phases: reach, pre-shape, close, lift, transport, place, release (then retreat).
-    The hand approaches from above, palm down, and wraps the ball in a power grasp.
+    The hand approaches from above, palm down with the fingers tipped down, its
+    fingertip-sphere grasp opened around the ball, and closes thumb against fingers.
+    The wrist is planned so that the *robot* hand's grasp centre lands on the ball, and
+    the closure is the one at which the robot's fingertips touch it (plus a small
+    squeeze; the operator's over-closure adds more).
 
     Args:
         ball_position: ball centre at start, m.
         ball_radius: m.
         holder_position: where the ball's centre rests once placed, m.
         side: the hand that does the task; the other one idles.
+        robot_hand_scale: robot hand size relative to the operator's hand (the
+            retargeter's hand scale).
         lift_height: how far the ball is raised above its start, m.
         speed: >1 moves faster (all phase durations divided by it).
     """
@@ -96,14 +126,23 @@ def ball_assembly_script(
         raise ConfigError(f"side is {side!r}; expected 'left' or 'right'")
     if not speed > 0:
         raise ConfigError(f"speed is {speed!r}; expected > 0")
-    model = HumanHandModel(hand_scale)
-    closure = model.closure_for_ball(ball_radius)
-    grasp = GraspParams(1.0, closure, 0.0)
-    q = wrist_orientation(pitch=0.15)
-    above = np.array([0.0, 0.0, ball_radius + _PAD])
+    # Plan the robot's hand, not the operator's: the retargeter reproduces the human
+    # hand's wrist-to-tip vectors scaled by the robot / operator size ratio, so the
+    # robot hand is the hand model at that scale, rooted at the same wrist pose.
+    robot = HumanHandModel(robot_hand_scale)
+    contact, centre = sphere_grasp(robot, side, ball_radius)
+    grasp = GraspParams(1.0, contact + _SQUEEZE, 0.0, 1.0)
+    pre = GraspParams(1.0, 0.0, 0.0, 1.0)  # open aperture: ~1 cm clearance per side
+    # Fingers tipped down so the forearm clears the table with the ball under the fingers.
+    q = wrist_orientation(pitch=_BALL_GRASP_PITCH)
+    R = quat_to_matrix(q)
 
-    def at(centre: NDArray, g: GraspParams) -> tuple[float, float, float]:
-        return _wrist_for(model, side, g, "palm", centre + above, q)
+    def at(c: NDArray, g: GraspParams) -> tuple[float, float, float]:
+        """Wrist position putting the robot grasp centre at ``c`` (world, m), the hand
+        lowered by the seat depth: the pads lie proximal of the tip frames, so this way
+        the fingers wrap past the ball's equator instead of pressing on its top."""
+        w = c - R @ centre - np.array([0.0, 0.0, _SEAT_DEPTH])
+        return (float(w[0]), float(w[1]), float(w[2]))
 
     up = np.array([0.0, 0.0, lift_height])
     lift = ball + up
@@ -113,16 +152,16 @@ def ball_assembly_script(
     steps = [
         (0.0, rest_position(side), rest_q, OPEN, "start"),
         (1.0, rest_position(side), rest_q, OPEN, "start"),
-        (2.5, at(ball + up, PRESHAPE), q, PRESHAPE, "reach"),
-        (3.3, at(ball + 0.4 * up, PRESHAPE), q, PRESHAPE, "pre-shape"),
-        (4.1, at(ball, PRESHAPE), q, PRESHAPE, "descend"),
+        (2.5, at(ball + up, pre), q, pre, "reach"),
+        (3.3, at(ball + 0.4 * up, pre), q, pre, "pre-shape"),
+        (4.1, at(ball, pre), q, pre, "descend"),
         (4.8, at(ball, grasp), q, grasp, "close"),
         (5.1, at(ball, grasp), q, grasp, "hold"),
         (6.1, at(lift, grasp), q, grasp, "lift"),
         (7.8, at(over_holder, grasp), q, grasp, "transport"),
         (8.8, at(holder, grasp), q, grasp, "place"),
-        (9.5, at(holder, PRESHAPE), q, PRESHAPE, "release"),
-        (10.4, at(holder + up, PRESHAPE), q, PRESHAPE, "retreat"),
+        (9.5, at(holder, pre), q, pre, "release"),
+        (10.4, at(holder + up, pre), q, pre, "retreat"),
         (11.8, rest_position(side), rest_q, OPEN, "rest"),
     ]
     kfs = [_kf(t * d, p, qq, g, lab) for t, p, qq, g, lab in steps]

@@ -101,21 +101,32 @@ def test_imperfections_match_their_parameters():
     assert np.isclose(f.t_monotonic, f.seq / 30 + 0.05)
 
 
+ROBOT_SCALE = 1.2  # the retargeter's default robot / operator hand size
+
+
+def _robot_grasp(hand) -> tuple[np.ndarray, float]:
+    """Robot-size grasp centre (world, m) and thumb-to-finger aperture (m) of a hand: the
+    human hand scaled about its wrist, as the retargeter reproduces it."""
+    P = hand.joint_positions
+    tips = P[1] + ROBOT_SCALE * (hand.fingertip_positions - P[1])
+    fingers = 0.5 * (tips[1] + tips[2])
+    return 0.5 * (tips[0] + fingers), float(np.linalg.norm(tips[0] - fingers))
+
+
 def test_over_closure_squeezes_through_the_ball():
     s = _ball_script()
     cfg = OperatorToRobotConfig()
-    t_hold = 5.0
-    k = int(t_hold * 30)
+    k = int(5.0 * 30)  # holding
 
-    def tips_to_ball(imp):
-        f = next(f for f in ScriptedOperator(s, imp).frames(t_hold) if f.seq == k)
-        w = xr_to_world(f, cfg)
-        return np.linalg.norm(w.right.fingertip_positions[1:] - BALL, axis=1).mean()
+    def aperture(imp):
+        f = next(f for f in ScriptedOperator(s, imp).frames(5.0) if f.seq == k)
+        return _robot_grasp(xr_to_world(f, cfg).right)[1]
 
-    exact = tips_to_ball(OperatorImperfections.none())
-    squeezed = tips_to_ball(OperatorImperfections(0, 0.25, 0, 0, 0, 0, 1, 0, over_closure=0.15))
-    assert abs(exact - R_BALL) < 0.012  # fingertips on the ball surface
-    assert squeezed < exact - 0.005  # inside the ball
+    exact = aperture(OperatorImperfections.none())
+    squeezed = aperture(OperatorImperfections(0, 0.25, 0, 0, 0, 0, 1, 0, over_closure=0.15))
+    # The robot's thumb and fingertips close on the ball surface (5 mm pads)...
+    assert abs(exact - 2 * (R_BALL + 0.005)) < 0.005
+    assert squeezed < exact - 0.01  # ...and over-closure pushes them inside it
 
 
 def test_ball_script_phases_in_world_frame():
@@ -125,14 +136,26 @@ def test_ball_script_phases_in_world_frame():
         f.seq: xr_to_world(f, cfg)
         for f in ScriptedOperator(s, OperatorImperfections.none()).frames()
     }
-    palm = lambda t: frames[round(t * 30)].right.joint_positions[0]  # noqa: E731
-    np.testing.assert_allclose(palm(5.0)[:2], BALL[:2], atol=0.01)  # over the ball, held
-    assert palm(5.0)[2] == pytest.approx(BALL[2] + R_BALL + 0.012, abs=0.01)
-    assert palm(6.1)[2] > palm(5.0)[2] + 0.08  # lifted
-    np.testing.assert_allclose(palm(8.8)[:2], HOLDER[:2], atol=0.01)  # placed
+    centre = lambda t: _robot_grasp(frames[round(t * 30)].right)[0]  # noqa: E731
+    # The robot hand's grasp centre is on the ball when holding (the hand is lowered a
+    # little so the fingers wrap past the equator), then lifted and placed.
+    np.testing.assert_allclose(centre(5.0)[:2], BALL[:2], atol=0.01)
+    assert centre(5.0)[2] == pytest.approx(BALL[2], abs=0.03)
+    assert centre(6.1)[2] > centre(5.0)[2] + 0.08
+    np.testing.assert_allclose(centre(8.8)[:2], HOLDER[:2], atol=0.01)
     # Head near 1.6 m in the headset frame; left hand idles but is tracked.
     f = next(iter(ScriptedOperator(s, OperatorImperfections.none()).frames(0.1)))
     assert f.frame_id == "xr" and abs(f.head.position[1] - 1.6) < 0.03 and f.left.tracked
+
+
+def test_sphere_grasp_thumb_opposes_the_fingertips():
+    g = GraspParams(1.0, 0.0, 0.0, 1.0)
+    tips = MODEL.fingertips(g)
+    closed = MODEL.fingertips(g.with_closure(0.3))
+    gap = lambda t: np.linalg.norm(t[0] - 0.5 * (t[1] + t[2]))  # noqa: E731
+    # Thumb under the palm (-Y), nearer the wrist than the fingertips (-Z is forward).
+    assert tips[0][1] < -0.04 and tips[0][2] > tips[1][2] + 0.05
+    assert gap(closed) < gap(tips) - 0.03  # closing shrinks the aperture
 
 
 def test_stir_script_circles_inside_the_cup():
