@@ -26,9 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from dexteleop.collector.tracking.rotations import matrix_to_quat, quat_multiply
 from dexteleop.collector.tracking.tracking_frame import HandFrame, Pose, TrackingFrame
 from dexteleop.errors import ConfigError, TrackingError
+from dexteleop.spatial import matrix_to_quat, quat_multiply
 
 # Rows: world axes written in xr coordinates.
 R_WORLD_XR: NDArray[np.float64] = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])

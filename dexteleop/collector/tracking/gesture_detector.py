@@ -19,10 +19,10 @@ import numpy as np
 
 from dexteleop.collector.tracking.episode_event import EpisodeEvent, EpisodeEventKind
 from dexteleop.collector.tracking.hand_joints import FINGERTIP_JOINTS, PALM
-from dexteleop.collector.tracking.rotations import quat_to_matrix
 from dexteleop.collector.tracking.tracking_frame import TrackingFrame
 from dexteleop.errors import ConfigError
 from dexteleop.robots.models.sharpa_wave_constants import Side
+from dexteleop.spatial import quat_to_matrix
 
 _THUMB, _INDEX, _MIDDLE = FINGERTIP_JOINTS[0], FINGERTIP_JOINTS[1], FINGERTIP_JOINTS[2]
 

@@ -19,9 +19,9 @@ from dexteleop.collector.tracking.hand_joints import (
     NUM_OPENXR_JOINTS,
     WRIST,
 )
-from dexteleop.collector.tracking.rotations import matrix_to_quat, quat_to_matrix
 from dexteleop.errors import TrackingError
 from dexteleop.robots.models.sharpa_wave_constants import Side
+from dexteleop.spatial import matrix_to_quat, quat_to_matrix
 
 FrameId = Literal["xr", "world"]
 FRAME_IDS: tuple[str, ...] = ("xr", "world")

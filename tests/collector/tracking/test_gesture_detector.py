@@ -12,8 +12,8 @@ from dexteleop.collector.tracking import (
     Pose,
     TrackingFrame,
 )
-from dexteleop.collector.tracking.rotations import matrix_to_quat, quat_multiply
 from dexteleop.collector.tracking.scripted import GraspParams, HumanHandModel
+from dexteleop.spatial import matrix_to_quat, quat_multiply
 
 MODEL = HumanHandModel()
 HEAD = Pose(np.array([0.0, 1.6, 0.0]), np.array([1.0, 0, 0, 0]))

@@ -19,8 +19,8 @@ from dexteleop.collector.tracking import (
     world_to_xr,
     xr_to_world,
 )
-from dexteleop.collector.tracking.rotations import matrix_to_quat, quat_to_matrix
 from dexteleop.errors import ConfigError, TrackingError
+from dexteleop.spatial import matrix_to_quat, quat_to_matrix
 
 
 def _random_quats(rng, n):

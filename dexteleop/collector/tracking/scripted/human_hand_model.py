@@ -26,9 +26,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dexteleop.collector.tracking.hand_joints import FINGERTIP_JOINTS, NUM_OPENXR_JOINTS
-from dexteleop.collector.tracking.rotations import axis_angle_matrix, matrix_to_quat
 from dexteleop.errors import ConfigError
 from dexteleop.robots.models.sharpa_wave_constants import Side
+from dexteleop.spatial import axis_angle_matrix, matrix_to_quat
 
 # Right hand, wrist frame (x towards the little finger, y dorsal, -z towards the fingers), m.
 # Metacarpal base positions (carpometacarpal joints).

@@ -14,11 +14,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from dexteleop.collector.tracking.rotations import matrix_to_quat, quat_slerp
 from dexteleop.collector.tracking.scripted.human_hand_model import GraspParams
 from dexteleop.collector.tracking.tracking_frame import Pose
 from dexteleop.errors import ConfigError
 from dexteleop.robots.models.sharpa_wave_constants import SIDES, Side
+from dexteleop.spatial import matrix_to_quat, quat_slerp
 
 # Wrist orientation in the robot world with the palm down and the fingers pointing
 # forward (+X): wrist -Z = world +X, wrist +Y (back of hand) = world +Z.

@@ -17,12 +17,6 @@ from numpy.typing import NDArray
 
 from dexteleop.collector.tracking.coordinate_frames import OperatorToRobotConfig, world_to_xr
 from dexteleop.collector.tracking.hand_joints import NUM_OPENXR_JOINTS
-from dexteleop.collector.tracking.rotations import (
-    axis_angle_matrix,
-    matrix_to_quat,
-    quat_multiply,
-    quat_to_matrix,
-)
 from dexteleop.collector.tracking.scripted.human_hand_model import HumanHandModel
 from dexteleop.collector.tracking.scripted.operator_imperfections import OperatorImperfections
 from dexteleop.collector.tracking.scripted.operator_script import OperatorScript
@@ -30,6 +24,12 @@ from dexteleop.collector.tracking.tracking_frame import HandFrame, Pose, Trackin
 from dexteleop.collector.tracking.tracking_source import TrackingSource
 from dexteleop.errors import ConfigError
 from dexteleop.robots.models.sharpa_wave_constants import SIDES, Side
+from dexteleop.spatial import (
+    axis_angle_matrix,
+    matrix_to_quat,
+    quat_multiply,
+    quat_to_matrix,
+)
 
 # How much of the fingertip error each joint gets, from the wrist (small) to the tips.
 _JOINT_NOISE_SCALE = np.array([0.3, 0.0, 0.35, 0.55, 0.8, 1.0] + [0.3, 0.45, 0.65, 0.85, 1.0] * 4)

@@ -12,7 +12,6 @@ from numpy.typing import NDArray
 
 from dexteleop.collector.retarget.hand_retargeter import DEFAULT_HAND_SCALE
 from dexteleop.collector.tracking.hand_joints import PALM
-from dexteleop.collector.tracking.rotations import quat_to_matrix
 from dexteleop.collector.tracking.scripted.human_hand_model import GraspParams, HumanHandModel
 from dexteleop.collector.tracking.scripted.operator_script import (
     HandKeyframe,
@@ -21,6 +20,7 @@ from dexteleop.collector.tracking.scripted.operator_script import (
 )
 from dexteleop.errors import ConfigError
 from dexteleop.robots.models.sharpa_wave_constants import Side
+from dexteleop.spatial import quat_to_matrix
 
 # Ball grasp: wrist pitch [rad], how much lower the hand goes than the robot's tip-frame
 # midpoint on the ball centre [m], and the closure added past first contact [closure units].

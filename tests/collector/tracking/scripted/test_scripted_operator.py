@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from dexteleop.collector.tracking import OperatorToRobotConfig, xr_to_world
-from dexteleop.collector.tracking.rotations import quat_to_matrix
 from dexteleop.collector.tracking.scripted import (
     GraspParams,
     HumanHandModel,
@@ -16,6 +15,7 @@ from dexteleop.collector.tracking.scripted import (
     stir_in_cup_script,
 )
 from dexteleop.errors import ConfigError
+from dexteleop.spatial import quat_to_matrix
 
 BALL, R_BALL, HOLDER = np.array([0.35, -0.1, 0.78]), 0.03, np.array([0.4, 0.15, 0.82])
 MODEL = HumanHandModel()
