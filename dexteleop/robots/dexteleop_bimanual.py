@@ -34,6 +34,7 @@ from dexteleop.robots.models.bimanual_constants import (
 )
 from dexteleop.robots.models.sharpa_wave_constants import HAND_JOINTS, SIDES
 from dexteleop.robots.models.ur7e_constants import JOINT_VELOCITY
+from dexteleop.robots.robot_backend import RobotBackend
 from dexteleop.robots.sim.sim_task import SimTask
 
 logger = logging.getLogger(__name__)
@@ -68,7 +69,8 @@ class DexTeleopBimanual(Robot):
         self.config = config
         self._task = task
         self.cameras: dict[str, Any] = dict(config.cameras)
-        self.sim: Any = None  # BimanualSim while connected to the sim backend
+        # The backend while connected (the MuJoCo ``BimanualSim`` for backend="sim").
+        self.sim: RobotBackend | Any = None
         self.limiter: ActionLimiter | None = None
         self._tactile_rng = np.random.default_rng(config.tactile.seed)
         self._last_tick_wall: float | None = None
