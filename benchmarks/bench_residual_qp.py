@@ -32,7 +32,9 @@ WARMUP = 50
 
 
 def _instances(n_hands: int, ticks: int, seed: int = 0):
-    cfg = ResidualConfig()
+    # The whole arm+hand branches: the largest QP (n = 56 with both hands in contact); the
+    # default hand-only residual solves n <= 44.
+    cfg = ResidualConfig(residual_joints="arm_hand")
     limits = default_joint_limits()
     jac = ContactJacobians()
     kin = jac.kinematics

@@ -17,6 +17,7 @@ RESIDUAL_METHODS: tuple[str, ...] = ("none", "pd", "force_tracking", "dexteleop"
 QP_SOLVERS: tuple[str, ...] = ("box_qp", "proxsuite")
 CONTACT_GROUPINGS: tuple[str, ...] = ("per_hand", "joint")
 STIFFNESS_MODELS: tuple[str, ...] = ("servo", "constant")
+RESIDUAL_JOINT_SETS: tuple[str, ...] = ("hand", "arm_hand")
 
 
 @dataclass
@@ -48,6 +49,14 @@ class ResidualConfig:
             residual corrects per tick. 1 is dead-beat for an exact ``K_i``; below 1 the loop
             tolerates a stiffness error up to a factor ``2 / alpha`` and filters contact
             transients, and it is still integral (the error, not the residual, is scaled).
+        hold_margin: how far [m] the residual may close a fingertip along its normal
+            beyond the operator's command to keep a contact at ``f_min`` (at least
+            ``(f_min - f_release) / K_i``). Sized to the tracking error: a Quest fingertip
+            error of ~1 cm that briefly opens the hand must not release the object, an
+            operator who opens the hand further does.
+        window_relax: inside the window, return a fingertip's residual towards the
+            operator's command as far as the force stays inside the window (True), or hold
+            it (False): the residual is only as large as the window needs.
         torque_stiffness: ``K_tau`` mapping a torque error to a moment of displacement
             [N/m]; equal to ``stiffness`` is the consistent choice.
         lambda_f: weight of the localized force tracking term ``l_F`` [1/m^2].
@@ -59,6 +68,13 @@ class ResidualConfig:
         epsilon_torque: deadband on the net torque error [N m].
         force_target: target net contact force ``F*`` per contact group, world [N].
         torque_target: target net torque ``tau*`` about the object centre, world [N m].
+        residual_joints: which joints the QP residual may correct, one of
+            :data:`RESIDUAL_JOINT_SETS`: ``"hand"`` (default) the 22 finger joints of each hand
+            holding a contact, ``"arm_hand"`` the whole 28-joint arm+hand branch. The paper
+            applies "localized" corrections through the fingertip contact Jacobians; on a
+            held, movable object the arm carries hand *and* object, so an arm correction
+            changes no grasp force (the fixed-object force model says it does) and only
+            drags the grasp away from where the operator moves it.
         contact_groups: ``"per_hand"`` (each hand holds its own object) or ``"joint"``
             (both hands hold one object).
         nominal_weight_arm, nominal_weight_hand: ``H_0`` diagonal that keeps ``q_final``
@@ -82,12 +98,14 @@ class ResidualConfig:
     f_release: float = 0.2
     f_contact: float = 0.5
     activation_slope: float = 40.0
-    f_min: float = 1.0
-    f_max: float = 6.0
+    f_min: float = 2.5
+    f_max: float = 8.0
     stiffness_model: str = "servo"
     stiffness: float = 800.0
     pad_stiffness: float = 2.5e4
     force_gain: float = 0.5
+    hold_margin: float = 0.012
+    window_relax: bool = True
     torque_stiffness: float = 800.0
     lambda_f: float = 1.0e4
     lambda_fb: float = 200.0
@@ -97,6 +115,7 @@ class ResidualConfig:
     force_target: tuple[float, float, float] = (0.0, 0.0, 0.0)
     torque_target: tuple[float, float, float] = (0.0, 0.0, 0.0)
     contact_groups: str = "per_hand"
+    residual_joints: str = "hand"
     nominal_weight_arm: float = 100.0
     nominal_weight_hand: float = 0.1
     smoothness_weight: float = 0.05
@@ -135,6 +154,11 @@ class ResidualConfig:
                 f"contact_groups {self.contact_groups!r} is unknown; "
                 f"valid: {', '.join(CONTACT_GROUPINGS)}"
             )
+        if self.residual_joints not in RESIDUAL_JOINT_SETS:
+            raise ConfigError(
+                f"residual_joints {self.residual_joints!r} is unknown; "
+                f"valid: {', '.join(RESIDUAL_JOINT_SETS)}"
+            )
         if self.stiffness_model not in STIFFNESS_MODELS:
             raise ConfigError(
                 f"stiffness_model {self.stiffness_model!r} is unknown; "
@@ -164,6 +188,7 @@ class ResidualConfig:
             "lambda_fb",
             "lambda_tb",
             "epsilon_force",
+            "hold_margin",
             "epsilon_torque",
             "smoothness_weight",
             "slew_scale_arm",

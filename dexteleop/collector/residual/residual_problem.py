@@ -16,7 +16,8 @@ force gain, the loop is closed incrementally about the applied residual:
 * nominal ``H_0 = diag(lambda_0) + lambda_s I``, ``g_0 = -lambda_s dq_prev``;
 * box: joint limits around ``q_tele`` intersected with the slew box around ``dq_prev``.
 
-Only the joints of arm+hand branches holding an active contact are variables.
+Only the hand joints (``residual_joints="hand"``, default) or the whole arm+hand
+branches (``"arm_hand"``) of hands holding an active contact are variables.
 """
 
 from __future__ import annotations
@@ -129,14 +130,21 @@ def force_window_errors(
     return np.maximum(forces - f_max, 0.0) + np.minimum(forces - f_min, 0.0)
 
 
-def branch_joints(active: NDArray[np.bool_]) -> NDArray[np.intp]:
-    """Indices of the arm+hand branches (28 joints each) holding an active contact."""
+def branch_joints(active: NDArray[np.bool_], hand_only: bool = False) -> NDArray[np.intp]:
+    """Indices of the branches holding an active contact: their 22 hand joints when
+    ``hand_only``, else the whole 28-joint arm+hand branch."""
+    slices = HAND_SLICES if hand_only else BRANCH_SLICES
     parts = [
-        np.arange(BRANCH_SLICES[side].start, BRANCH_SLICES[side].stop)
+        np.arange(slices[side].start, slices[side].stop)
         for k, side in enumerate(SIDES)
         if active[k * FINGERS_PER_HAND : (k + 1) * FINGERS_PER_HAND].any()
     ]
     return np.concatenate(parts) if parts else np.zeros(0, dtype=np.intp)
+
+
+def residual_joint_mask(joint_set: str) -> NDArray[np.bool_]:
+    """(56,) True for the joints the residual may correct (``ResidualConfig.residual_joints``)."""
+    return ~arm_mask() if joint_set == "hand" else np.ones(NUM_JOINTS, dtype=bool)
 
 
 class BoxQP(NamedTuple):
@@ -205,6 +213,8 @@ class ResidualProblem:
             else None
         )
         self.tau_target = np.asarray(config.torque_target, dtype=float)
+        self.hand_only = config.residual_joints == "hand"
+        self.correctable = residual_joint_mask(config.residual_joints)
 
     def build(
         self,
@@ -235,9 +245,12 @@ class ResidualProblem:
             raise ResidualInputError(
                 f"jacobians have shape {J_all.shape}; expected ({NUM_FINGERTIPS}, 3, {NUM_JOINTS})"
             )
-        c = np.asarray(q_cmd_prev, dtype=float) - q_tele
+        # Only the correctable joints' part of the last command counts as applied residual:
+        # with hand-only corrections the arm follows the operator, and an arm motion carries
+        # hand and held object together, so it changes no grasp force.
+        c = np.where(self.correctable, np.asarray(q_cmd_prev, dtype=float) - q_tele, 0.0)
         active = contact.active
-        joints = branch_joints(active)
+        joints = branch_joints(active, self.hand_only)
         w = contact.weights
         n_groups = len(contact.groups)
         r = np.zeros(NUM_FINGERTIPS)
@@ -268,10 +281,25 @@ class ResidualProblem:
         step = np.zeros(NUM_FINGERTIPS)
         step[active] = cfg.force_gain * r[active] / K[active]
         # Closing (r < 0) first gives back the residual's own opening, then squeezes at most
-        # (f_min - f_release) / K_i beyond the operator's command: an operator who opens the
-        # hand releases the object instead of being held by the residual.
-        floor = np.minimum(x_c, -(cfg.f_min - cfg.f_release) / K)
+        # max(hold_margin, (f_min - f_release) / K_i) beyond the operator's command: enough
+        # to ride out a tracking error that briefly opens the hand (~1 cm on a Quest), while
+        # an operator who opens the hand further releases the object.
+        floor = np.minimum(x_c, -np.maximum(cfg.hold_margin, (cfg.f_min - cfg.f_release) / K))
         step = np.where(r < 0.0, np.maximum(step, np.minimum(floor - x_c, 0.0)), step)
+        if cfg.window_relax:
+            # Inside the window the residual has nothing to correct: give back its own normal
+            # displacement x_c (opening if > 0, closing if < 0), by at most what keeps the
+            # measured force inside [f_min, f_max] with the gain alpha. Holding it instead kept
+            # a hand opened by a transient (a tracking spike, finger-finger contact) open for
+            # as long as the contact lasted, so the operator could no longer close it.
+            f_in = mags[active]
+            give = np.where(
+                x_c[active] > 0.0,
+                -np.minimum(x_c[active], cfg.force_gain * (cfg.f_max - f_in) / K[active]),
+                np.minimum(-x_c[active], cfg.force_gain * (f_in - cfg.f_min) / K[active]),
+            )
+            inside = r[active] == 0.0
+            step[active] = np.where(inside, give, step[active])
 
         J = J_all[:, :, joints]  # (10, 3, n)
         n = joints.size

@@ -49,9 +49,10 @@ def test_one_finger_over_fmax_opens_along_its_normal():
     out = _tick(res, f, J=J)
     assert not out.held and out.solution.converged
     assert out.problem.force_errors[RIGHT_THUMB] == pytest.approx(10.0 - cfg.f_max)
-    # Only the right branch (28 joints) is in the QP; the left one is untouched.
-    np.testing.assert_array_equal(out.problem.joints, np.arange(28, 56))
-    np.testing.assert_array_equal(out.dq[:28], 0.0)
+    # Only the right hand's 22 joints are in the QP; the left branch and both arms are
+    # untouched (an arm correction would move the whole grasp, not the contact force).
+    np.testing.assert_array_equal(out.problem.joints, np.arange(34, 56))
+    np.testing.assert_array_equal(out.dq[:34], 0.0)
     dx = J[RIGHT_THUMB] @ out.dq
     # A single contact is a push, not a grasp: no balance term, same as force_tracking.
     assert out.problem.rows.shape[0] == 3
@@ -62,8 +63,41 @@ def test_one_finger_over_fmax_opens_along_its_normal():
     # leak): the force error shrinks by the gain alpha per tick.
     assert dx @ n == pytest.approx(expected, rel=0.02)
     assert np.linalg.norm(dx - (dx @ n) * n) < 0.02 * expected
+    assert np.abs(out.dq[34:]).max() > 0.0
+
+
+def test_arm_hand_joint_set_moves_the_arm_little():
+    cfg = ResidualConfig(method="dexteleop", residual_joints="arm_hand")
+    n = np.array([0.6, 0.0, 0.8])
+    f = np.zeros((10, 3))
+    f[RIGHT_THUMB] = 10.0 * n
+    J = _jacobians()
+    out = _tick(TactileResidual(cfg), f, J=J)
+    np.testing.assert_array_equal(out.problem.joints, np.arange(28, 56))
+    np.testing.assert_array_equal(out.dq[:28], 0.0)
+    K = out.problem.stiffness[RIGHT_THUMB]
+    assert (J[RIGHT_THUMB] @ out.dq) @ n == pytest.approx(
+        cfg.force_gain * (10.0 - cfg.f_max) / K, rel=0.02
+    )
     # Fingers move, the heavy arm hardly does.
     assert np.abs(out.dq[28:34]).max() < 0.1 * np.abs(out.dq[34:]).max()
+
+
+def test_hand_only_residual_ignores_the_operators_arm_motion():
+    """An arm motion carries hand and held object: it must not read as a force change."""
+    cfg = ResidualConfig(method="force_tracking")
+    res = TactileResidual(cfg)
+    J = _jacobians()
+    f = np.zeros((10, 3))
+    f[RIGHT_THUMB] = [0.0, 0.0, 4.0]  # inside [f_min, f_max]
+    q = Q_MID.copy()
+    _tick(res, f, J=J, q_tele=q)
+    q = q.copy()
+    q[28:34] += 0.02  # the operator moves the right arm (transport), rad per tick
+    out = _tick(res, f, J=J, q_tele=q)
+    # No correction at all: the arm follows the operator and the fingers hold still.
+    np.testing.assert_allclose(out.dq, 0.0, atol=1e-12)
+    np.testing.assert_allclose(out.q_final, q)
 
 
 def test_balanced_grasp_inside_window_gives_zero_residual():

@@ -61,7 +61,14 @@ class _FixedBall:
 @cache
 def _run(method: str) -> tuple[np.ndarray, np.ndarray, ResidualConfig]:
     """Right-fingertip force magnitudes (TICKS, 5) [N] and residuals (TICKS, 56) [rad]."""
-    cfg = ResidualConfig(method=method)
+    # The ball is fixed to the world, so the arm *does* change the contact forces here (it
+    # moves the hand against an immovable object): the residual gets the whole arm+hand
+    # branch. With the hand alone, the index, whose middle phalanx also presses the ball,
+    # rides ~1 N above f_max: no fingertip-only correction can relieve that load.
+    # The window is the one this check was sized for ([1, 6] N; the default [2.5, 8] N is
+    # sized for holding a movable 0.1 kg ball): at 8 N the thumb has not settled within 3 s
+    # (ptp ~1.2 N in the last second).
+    cfg = ResidualConfig(method=method, residual_joints="arm_hand", f_min=1.0, f_max=6.0)
     residual = TactileResidual(cfg)
     jacobians = ContactJacobians()
     with DexTeleopBimanual(DexTeleopBimanualConfig(cameras={}), task=_FixedBall()) as robot:
