@@ -33,10 +33,13 @@ def script_for_task(task_name: str, layout: Layout, speed: float = 1.0) -> Opera
         )
     if task_name.startswith("stir_in_cup"):
         return stir_in_cup_script(
-            layout["cup_grasp"],
+            layout["cup"],
             layout["spoon_grasp"],
+            layout["spoon_tip"],
             cup_radius=preset.cup_radius,
             cup_height=preset.cup_height,
+            # One spare turn: the detector counts the tip's angle, which lags the hand.
+            loops=preset.loops + 1,
             speed=speed,
         )
     raise ConfigError(

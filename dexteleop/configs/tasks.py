@@ -176,7 +176,7 @@ class StirInCupPreset:
     instruction: str = "Hold the cup with the left hand and stir inside it with the spoon."
     cup_xy: tuple[float, float] = (0.32, 0.20)
     cup_radius: float = 0.04
-    cup_height: float = 0.10
+    cup_height: float = 0.12
     cup_wall: float = 0.004
     cup_segments: int = 16
     stand_xy: tuple[float, float] = (0.30, -0.16)

@@ -11,7 +11,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dexteleop.collector.retarget.hand_retargeter import DEFAULT_HAND_SCALE
-from dexteleop.collector.tracking.hand_joints import PALM
 from dexteleop.collector.tracking.scripted.human_hand_model import GraspParams, HumanHandModel
 from dexteleop.collector.tracking.scripted.operator_script import (
     HandKeyframe,
@@ -20,7 +19,7 @@ from dexteleop.collector.tracking.scripted.operator_script import (
 )
 from dexteleop.errors import ConfigError
 from dexteleop.robots.models.sharpa_wave_constants import Side
-from dexteleop.spatial import quat_to_matrix
+from dexteleop.spatial import matrix_to_quat, quat_to_matrix
 
 # Ball grasp: wrist pitch [rad], how much lower the hand goes than the robot's tip-frame
 # midpoint on the ball centre [m], and the closure added past first contact [closure units].
@@ -28,9 +27,22 @@ _BALL_GRASP_PITCH = 0.5
 _SEAT_DEPTH = 0.025
 _SQUEEZE = 0.0
 OPEN = GraspParams(0.0, 0.0, 0.0)
-PRESHAPE = GraspParams(1.0, 0.0, 0.0)
-# A finger pad's half thickness: the palm surface lies this far below the palm joint, m.
-_PAD = 0.012
+# Stir in Cup. Left hand: wrist pitch [rad] (fingers tipped down so the forearm clears
+# the table), pre-shape [0-1], how far back (-X) the open hand comes in so its thumb
+# clears the cup [m], closure added past the cup's first touch [closure units] (the servos then
+# press into the wall), and the lowest hand point's clearance over the table [m]. Right
+# hand: closure of the three free fingers in the pinch [closure units] (curled so their
+# tips stay above the rim while stirring), how far the spoon is pulled up its axis to
+# clear the stand [m], and the tip's height over the cup's base while stirring [m].
+_CUP_GRASP_PITCH = 0.5
+_CUP_PRESHAPE = 0.3
+_THUMB_CLEARANCE = 0.012
+_CUP_SEAT_DEPTH = 0.02
+_CUP_SQUEEZE = 0.1
+_TABLE_CLEARANCE = 0.008
+_PINCH_CURL = 0.5
+_SPOON_PULL = 0.12
+_STIR_TIP_HEIGHT = 0.04
 
 
 def rest_position(side: Side) -> tuple[float, float, float]:
@@ -43,21 +55,6 @@ def _vec(p: object, name: str) -> NDArray[np.float64]:
     if a.shape != (3,) or not np.isfinite(a).all():
         raise ConfigError(f"{name} is {p!r}; expected 3 finite numbers (robot world, m)")
     return a
-
-
-def _wrist_for(
-    model: HumanHandModel,
-    side: Side,
-    grasp: GraspParams,
-    point_local: str,
-    target: NDArray,
-    quat: NDArray,
-) -> tuple[float, float, float]:
-    """Wrist position that puts a hand point (``"palm"`` or ``"pinch"``) at ``target``."""
-    P, _, _ = model.compute_joints(grasp, side)
-    local = P[PALM] if point_local == "palm" else 0.5 * (P[5] + P[10])
-    w = target - quat_to_matrix(quat) @ local
-    return (float(w[0]), float(w[1]), float(w[2]))
 
 
 def sphere_grasp(
@@ -169,89 +166,209 @@ def ball_assembly_script(
     return OperatorScript({side: kfs, other: _idle(other, kfs[-1].t)}, "ball_assembly")
 
 
+def cylinder_grasp(
+    model: HumanHandModel,
+    side: Side,
+    radius: float,
+    axis_wrist: NDArray,
+    preshape: float = 1.0,
+    pad: float = 0.005,
+) -> tuple[float, NDArray[np.float64]]:
+    """Fingertip grasp of a cylinder (a cup) from its side: the closure at which the thumb
+    tip and the index/middle tip midpoint, opposed across the cylinder, first touch a wall
+    of ``radius`` m, and the axis point midway between them in the wrist frame, m.
+
+    Like :func:`sphere_grasp`, but only the tips' separation across the axis counts
+    (``axis_wrist``: the cylinder's axis in the wrist frame), so a hand tilted along the
+    cup still closes until it touches the wall. ``preshape`` below 1 keeps the ring and
+    little fingers straighter, so they do not curl into the cup's volume before closing.
+    """
+    a = np.asarray(axis_wrist, dtype=float)
+    a = a / np.linalg.norm(a)
+    for c in np.linspace(0.0, 1.0, 201):
+        tips = model.fingertips(GraspParams(preshape, float(c), 0.0, 1.0), side)
+        fingers = 0.5 * (tips[1] + tips[2])
+        gap = tips[0] - fingers
+        if np.linalg.norm(gap - a * (gap @ a)) <= 2.0 * (radius + pad):
+            return float(c), 0.5 * (tips[0] + fingers)
+    raise ConfigError(f"a cylinder of radius {radius!r} m is too thin for a fingertip grasp")
+
+
+def pinch_point(model: HumanHandModel, side: Side, grasp: GraspParams) -> NDArray[np.float64]:
+    """Midpoint of the thumb and index tips at ``grasp``, wrist frame, m."""
+    tips = model.fingertips(grasp, side)
+    return 0.5 * (tips[0] + tips[1])
+
+
+def rod_pinch_orientation(axis_up: NDArray, palm_towards: NDArray) -> NDArray[np.float64]:
+    """Wrist quaternion (w, x, y, z) pinching a rod along its axis, fingers down.
+
+    The fingers (wrist -Z) point along the rod towards its lower end (``-axis_up``), so
+    the rest of the fingers lie beside the rod instead of across it, and the palm faces
+    ``palm_towards`` made orthogonal to the rod (wrist -Y, the pinch direction).
+    """
+    z = np.asarray(axis_up, dtype=float)
+    z = z / np.linalg.norm(z)
+    palmar = np.asarray(palm_towards, dtype=float)
+    palmar = palmar - z * (palmar @ z)
+    if np.linalg.norm(palmar) < 1e-6:
+        raise ConfigError(f"palm direction {palm_towards!r} is parallel to the rod {axis_up!r}")
+    y = -palmar / np.linalg.norm(palmar)
+    x = np.cross(y, z)
+    return matrix_to_quat(np.column_stack([x, y, z]))
+
+
 def stir_in_cup_script(
     cup_position: NDArray | tuple[float, float, float],
-    spoon_position: NDArray | tuple[float, float, float],
+    spoon_grasp_position: NDArray | tuple[float, float, float],
+    spoon_tip_position: NDArray | tuple[float, float, float],
     cup_radius: float = 0.04,
-    cup_height: float = 0.10,
-    loops: int = 3,
-    loop_radius: float = 0.02,
-    hand_scale: float = 1.0,
+    cup_height: float = 0.12,
+    loops: int = 4,
+    loop_radius: float = 0.015,
+    robot_hand_scale: float = DEFAULT_HAND_SCALE,
+    lift_height: float = 0.03,
     speed: float = 1.0,
 ) -> OperatorScript:
-    """Bimanual stirring: the left hand holds the cup, the right hand stirs with a spoon.
+    """Bimanual stirring: the left hand lifts and holds the cup, the right hand stirs.
+
+    Left hand: palm facing the cup from its left (+Y), fingers forward; a fingertip grasp
+    with the thumb behind the cup and the index/middle tips in front of it, at the height
+    that keeps the little finger clear of the table and the index below the rim; then the
+    cup is lifted ``lift_height`` and held there while the right hand stirs.
+
+    Right hand: a thumb-index pinch of the spoon handle with the fingers pointing down the
+    handle and the palm facing forward (+X); the spoon is pulled up out of its stand,
+    carried over the cup, dipped until its tip is near the cup's floor and circled
+    ``loops`` times about the cup's axis, then lifted out and put back.
+
+    Like :func:`ball_assembly_script` this plans the *robot* hand (the hand model at the
+    retargeter's ``robot_hand_scale``) rooted at the commanded wrist pose.
 
     Args:
         cup_position: centre of the cup's base on the table, m.
-        spoon_position: the spoon handle's grasp point (where thumb and index pinch), m.
+        spoon_grasp_position: the handle's pinch point (near its top), m.
+        spoon_tip_position: the spoon's bowl centre, m; with the pinch point it gives the
+            spoon's axis, which the spoon keeps in the hand.
         cup_radius, cup_height: cup size, m.
-        loops: number of stirring circles.
-        loop_radius: radius of the stirring circle at the grasp point, m.
+        loops: stirring circles (one more than a detector asks for absorbs the tip lag).
+        loop_radius: radius of the tip's circle about the cup axis, m.
+        robot_hand_scale: robot hand size relative to the operator's hand.
+        lift_height: how far the cup is lifted off the table, m.
+        speed: >1 moves faster (all phase durations divided by it).
     """
     cup = _vec(cup_position, "cup_position")
-    spoon = _vec(spoon_position, "spoon_position")
+    spoon = _vec(spoon_grasp_position, "spoon_grasp_position")
+    tip = _vec(spoon_tip_position, "spoon_tip_position")
     if not (isinstance(loops, int) and loops >= 1):
         raise ConfigError(f"loops is {loops!r}; expected an integer >= 1")
     if not speed > 0:
         raise ConfigError(f"speed is {speed!r}; expected > 0")
-    model = HumanHandModel(hand_scale)
+    if not 0.0 < loop_radius < cup_radius:
+        raise ConfigError(f"loop_radius is {loop_radius!r} m; expected in (0, {cup_radius})")
+    robot = HumanHandModel(robot_hand_scale)
     d = 1.0 / speed
-
-    # Left hand: side grasp of the cup from its left (+Y), palm turned towards -Y.
-    ql = wrist_orientation(roll=-np.pi / 2)
-    cup_grip = GraspParams(1.0, model.closure_for_ball(min(max(cup_radius, 0.02), 0.08)), 0.0)
-    side_pt = cup + np.array([0.0, cup_radius + _PAD, 0.5 * cup_height])
-    away = np.array([0.0, 0.08, 0.05])
-    L = lambda pt, g: _wrist_for(model, "left", g, "palm", pt, ql)  # noqa: E731
     rest_q = wrist_orientation(pitch=0.3)
 
-    # Right hand: precision pinch of the spoon handle from above.
-    qr = wrist_orientation(pitch=0.5)
-    pinch = GraspParams(0.3, 0.2, 1.0)
-    pre_pinch = GraspParams(0.3, 0.0, 0.3)
-    R = lambda pt, g: _wrist_for(model, "right", g, "pinch", pt, qr)  # noqa: E731
-    up = np.array([0.0, 0.0, 0.12])
-    # Grasp point height over the cup while stirring: spoon bowl inside the cup.
-    stir_c = cup + np.array([0.0, 0.0, cup_height + 0.06])
+    # -- left hand: cup ------------------------------------------------------------------
+    # Palm towards -Y, thumb up, fingers tipped down so the forearm clears the table.
+    ql = wrist_orientation(pitch=_CUP_GRASP_PITCH, roll=-np.pi / 2)
+    Rl = quat_to_matrix(ql)
+    contact, centre = cylinder_grasp(
+        robot, "left", cup_radius, Rl.T @ np.array([0.0, 0.0, 1.0]), _CUP_PRESHAPE
+    )
+    cup_grip = GraspParams(_CUP_PRESHAPE, contact + _CUP_SQUEEZE, 0.0, 1.0)
+    cup_open = GraspParams(_CUP_PRESHAPE, 0.0, 0.0, 1.0)
+    # Seat the tips past the cup's widest line (as the ball grasp does), so the ring and
+    # little fingers, curling into the palm side of the cup, push it into the grasp.
+    centre = centre + np.array([0.0, _CUP_SEAT_DEPTH, 0.0]) @ Rl
+    P_open, _, radii = robot.compute_joints(cup_open, "left")
+    below = float(np.max(-(Rl @ (P_open - centre).T)[2] + radii))  # hand reach below centre
+    grip_z = max(below + _TABLE_CLEARANCE, 0.5 * cup_height)
+    grip = cup + np.array([0.0, 0.0, grip_z])
 
-    left = [
-        _kf(0.0, rest_position("left"), rest_q, OPEN, "start"),
-        _kf(0.8 * d, rest_position("left"), rest_q, OPEN, "start"),
-        _kf(2.2 * d, L(side_pt + away, PRESHAPE), ql, PRESHAPE, "reach cup"),
-        _kf(3.0 * d, L(side_pt, PRESHAPE), ql, PRESHAPE, "pre-shape"),
-        _kf(3.7 * d, L(side_pt, cup_grip), ql, cup_grip, "close"),
+    def L(c: NDArray) -> tuple[float, float, float]:
+        """Wrist putting the grasp centre on the cup axis point ``c`` (world, m)."""
+        w = c - Rl @ centre
+        return (float(w[0]), float(w[1]), float(w[2]))
+
+    side_off = np.array([0.0, 0.10, 0.0])  # beside the cup, fingers clear of it
+    # The open thumb is already where it touches the cup: come in with the hand moved back
+    # (-X) so the thumb clears the wall, then close while moving onto the grasp.
+    thumb_clear = np.array([-_THUMB_CLEARANCE, 0.0, 0.0])
+    lifted = grip + np.array([0.0, 0.0, lift_height])
+
+    # -- right hand: spoon ---------------------------------------------------------------
+    axis = spoon - tip
+    tip_to_grasp = float(np.linalg.norm(axis))
+    if tip_to_grasp < 0.03:
+        raise ConfigError("spoon grasp and tip positions coincide; expected the handle top")
+    axis = axis / tip_to_grasp
+    qr = rod_pinch_orientation(axis, np.array([1.0, 0.0, 0.0]))
+    Rr = quat_to_matrix(qr)
+    pinch = GraspParams(0.3, _PINCH_CURL, 1.0)
+    pre_pinch = GraspParams(0.3, 0.0, 0.3)
+    mid = pinch_point(robot, "right", pinch)
+
+    def R(g: NDArray) -> tuple[float, float, float]:
+        """Wrist putting the pinch point at spoon grasp point ``g`` (world, m)."""
+        w = g - Rr @ mid
+        return (float(w[0]), float(w[1]), float(w[2]))
+
+    out = axis * _SPOON_PULL  # clears the stand with the bowl
+    # Grasp point positions that put the tip at a height over the (lifted) cup's floor.
+    cup_axis = cup + np.array([0.0, 0.0, lift_height])
+    tip_at = lambda p: p + axis * tip_to_grasp  # noqa: E731
+    over_cup = tip_at(cup_axis + np.array([0.0, 0.0, cup_height + 0.03]))
+    stir_c = cup_axis + np.array([0.0, 0.0, _STIR_TIP_HEIGHT])
+
+    left_steps = [
+        (0.0, rest_position("left"), rest_q, OPEN, "start"),
+        (0.8, rest_position("left"), rest_q, OPEN, "start"),
+        (2.2, L(grip + side_off + thumb_clear + [0, 0, 0.03]), ql, cup_open, "reach cup"),
+        (3.0, L(grip + 0.3 * side_off + thumb_clear), ql, cup_open, "approach"),
+        (3.6, L(grip + thumb_clear), ql, cup_open, "pre-shape"),
+        (4.3, L(grip), ql, cup_grip, "close"),
+        (4.6, L(grip), ql, cup_grip, "grip"),
+        (5.4, L(lifted), ql, cup_grip, "lift"),
     ]
-    right = [
-        _kf(0.0, rest_position("right"), rest_q, OPEN, "start"),
-        _kf(2.0 * d, rest_position("right"), rest_q, OPEN, "start"),
-        _kf(3.5 * d, R(spoon + up, pre_pinch), qr, pre_pinch, "reach spoon"),
-        _kf(4.3 * d, R(spoon, pre_pinch), qr, pre_pinch, "pre-shape"),
-        _kf(4.9 * d, R(spoon, pinch), qr, pinch, "pinch"),
-        _kf(5.8 * d, R(spoon + up, pinch), qr, pinch, "lift"),
-        _kf(7.3 * d, R(stir_c + np.array([0, 0, 0.06]), pinch), qr, pinch, "transport"),
-        _kf(8.1 * d, R(stir_c + np.array([loop_radius, 0, 0]), pinch), qr, pinch, "dip"),
+    right_steps = [
+        (0.0, rest_position("right"), rest_q, OPEN, "start"),
+        (2.0, rest_position("right"), rest_q, OPEN, "start"),
+        (3.5, R(spoon + out), qr, pre_pinch, "reach spoon"),
+        (4.3, R(spoon), qr, pre_pinch, "descend"),
+        (4.9, R(spoon), qr, pinch, "pinch"),
+        (5.3, R(spoon), qr, pinch, "hold"),
+        (6.3, R(spoon + out), qr, pinch, "pull out"),
+        (7.8, R(over_cup), qr, pinch, "transport"),
+        (8.8, R(tip_at(stir_c + [loop_radius, 0.0, 0.0])), qr, pinch, "dip"),
     ]
-    t = 8.1 * d
-    per_loop, n_pts = 1.2 * d, 8
+    t = 8.8
+    per_loop, n_pts = 1.2, 8
     for _ in range(loops):
         for j in range(1, n_pts + 1):
             a = 2 * np.pi * j / n_pts
-            pt = stir_c + loop_radius * np.array([np.cos(a), np.sin(a), 0.0])
+            p = stir_c + loop_radius * np.array([np.cos(a), np.sin(a), 0.0])
             t += per_loop / n_pts
-            right.append(_kf(t, R(pt, pinch), qr, pinch, "stir"))
-    right += [
-        _kf(t + 0.8 * d, R(stir_c + np.array([0, 0, 0.08]), pinch), qr, pinch, "lift out"),
-        _kf(t + 2.3 * d, R(spoon + up, pinch), qr, pinch, "return"),
-        _kf(t + 3.1 * d, R(spoon, pinch), qr, pinch, "place"),
-        _kf(t + 3.6 * d, R(spoon, pre_pinch), qr, pre_pinch, "release"),
-        _kf(t + 4.3 * d, R(spoon + up, OPEN), qr, OPEN, "retreat"),
-        _kf(t + 5.5 * d, rest_position("right"), rest_q, OPEN, "rest"),
+            right_steps.append((t, R(tip_at(p)), qr, pinch, "stir"))
+    right_steps += [
+        (t + 1.0, R(over_cup), qr, pinch, "lift out"),
+        (t + 2.5, R(spoon + out), qr, pinch, "return"),
+        (t + 3.3, R(spoon + 0.1 * out), qr, pinch, "place"),
+        (t + 3.8, R(spoon + 0.1 * out), qr, pre_pinch, "release"),
+        (t + 4.5, R(spoon + out), qr, OPEN, "retreat"),
+        (t + 5.7, rest_position("right"), rest_q, OPEN, "rest"),
     ]
-    t_end = right[-1].t
-    left += [
-        _kf(t + 3.6 * d, L(side_pt, cup_grip), ql, cup_grip, "hold"),
-        _kf(t + 4.2 * d, L(side_pt, PRESHAPE), ql, PRESHAPE, "release"),
-        _kf(t + 5.0 * d, L(side_pt + away, OPEN), ql, OPEN, "retreat"),
-        _kf(t_end, rest_position("left"), rest_q, OPEN, "rest"),
+    t_end = t + 5.7
+    left_steps += [
+        (t + 1.0, L(lifted), ql, cup_grip, "hold"),
+        (t + 2.0, L(grip), ql, cup_grip, "put down"),
+        (t + 2.6, L(grip), ql, cup_open, "release"),
+        (t + 3.4, L(grip + side_off + [0, 0, 0.03]), ql, OPEN, "retreat"),
+        (t_end, rest_position("left"), rest_q, OPEN, "rest"),
     ]
-    return OperatorScript({"left": left, "right": right}, "stir_in_cup")
+    hands: dict[Side, list[HandKeyframe]] = {
+        "left": [_kf(tt * d, p, qq, g, lab) for tt, p, qq, g, lab in left_steps],
+        "right": [_kf(tt * d, p, qq, g, lab) for tt, p, qq, g, lab in right_steps],
+    }
+    return OperatorScript(hands, "stir_in_cup")

@@ -158,22 +158,30 @@ def test_sphere_grasp_thumb_opposes_the_fingertips():
     assert gap(closed) < gap(tips) - 0.03  # closing shrinks the aperture
 
 
-def test_stir_script_circles_inside_the_cup():
-    cup, spoon = np.array([0.45, 0.1, 0.75]), np.array([0.35, -0.15, 0.77])
-    s = stir_in_cup_script(cup, spoon, loops=2)
+def test_stir_script_circles_the_robot_spoon_tip_inside_the_cup():
+    cup = np.array([0.32, 0.2, 0.75])
+    grasp, tip = np.array([0.28, -0.16, 0.91]), np.array([0.29, -0.16, 0.77])
+    s = stir_in_cup_script(cup, grasp, tip, loops=2)
     cfg = OperatorToRobotConfig()
     frames = [
         xr_to_world(f, cfg) for f in ScriptedOperator(s, OperatorImperfections.none()).frames()
     ]
     stir = [f for f in frames if s.label_at("right", f.seq / 30) == "stir"]
-    pinch_pts = np.array(
-        [0.5 * (f.right.joint_positions[5] + f.right.joint_positions[10]) for f in stir]
-    )
-    r = np.linalg.norm(pinch_pts[:, :2] - cup[:2], axis=1)
-    assert len(stir) > 30 and np.all(r < 0.03) and np.ptp(pinch_pts[:, 0]) > 0.03
-    # Meanwhile the left palm stays beside the cup.
+    # The script plans the robot hand: the operator's wrist-to-tip vectors scaled by the
+    # retargeter's hand scale (1.2), so the robot pinch point is this one.
+    human = np.array([f.right.joint_positions[[1, 5, 10]] for f in stir])  # wrist, tips
+    wrist = human[:, 0]
+    pinch = wrist + 1.2 * (0.5 * (human[:, 1] + human[:, 2]) - wrist)
+    # The spoon keeps its axis in the hand: the tip is the pinch point less that vector.
+    tip_pts = pinch - (grasp - tip)
+    r = np.linalg.norm(tip_pts[:, :2] - cup[:2], axis=1)
+    assert len(stir) > 30 and np.all(r < 0.03) and np.all(r > 0.004)
+    assert np.ptp(tip_pts[:, 0]) > 0.02
+    # Tip inside the cup's height (12 cm) while stirring: above the floor, below the rim.
+    assert np.all(tip_pts[:, 2] > cup[2] + 0.01) and np.all(tip_pts[:, 2] < cup[2] + 0.12)
+    # Meanwhile the left hand stays beside the cup.
     left_palm = np.array([f.left.joint_positions[0] for f in stir])
-    assert np.all(np.linalg.norm(left_palm[:, :2] - cup[:2], axis=1) < 0.1)
+    assert np.all(np.linalg.norm(left_palm[:, :2] - cup[:2], axis=1) < 0.15)
 
 
 def test_read_paces_frames_with_the_given_clock():
