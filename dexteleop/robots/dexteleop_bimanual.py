@@ -74,6 +74,7 @@ class DexTeleopBimanual(Robot):
         self.limiter: ActionLimiter | None = None
         self._tactile_rng = np.random.default_rng(config.tactile.seed)
         self._last_tick_wall: float | None = None
+        self._stages: Any = None  # incremental stage detector of the simulated task
 
     # ----------------------------------------------------------------- features
     @cached_property
@@ -123,6 +124,7 @@ class DexTeleopBimanual(Robot):
         max_step = rated_joint_velocity() * self.config.max_joint_velocity_scale / self.config.fps
         self.limiter = ActionLimiter(lower, upper, max_step)
         self.limiter.reset(q)
+        self._start_stage_tracking()
         self._last_tick_wall = None
         logger.info(
             "%s connected (sim, %d Hz, cameras %s)", self, self.config.fps, list(self.cameras)
@@ -141,6 +143,7 @@ class DexTeleopBimanual(Robot):
         self.sim.reset()
         assert self.limiter is not None
         self.limiter.reset(self.sim.joint_positions())
+        self._start_stage_tracking()
 
     def scene_layout(self) -> dict[str, NDArray[np.float64]] | None:
         """Where the simulated task's objects start (world, m), or None without a task.
@@ -189,7 +192,25 @@ class DexTeleopBimanual(Robot):
         sent = self.limiter.apply(q)
         self._pace()
         self.sim.step(sent)
+        if self._stages is not None:
+            self._stages.update(self.sim.task.state(self.sim.model, self.sim.data))
         return dict(zip(JOINT_KEYS, sent.tolist(), strict=True))
+
+    def episode_metadata(self) -> dict[str, Any]:
+        """Simulated task facts for the episode metadata: the trial's physics, the start
+        poses and the stages reached so far (ground truth for evaluation, never for control)."""
+        self._require_connected()
+        task = self.sim.task
+        if task is None or not hasattr(task, "metadata"):
+            return {}
+        meta: dict[str, Any] = {"sim_task": task.metadata()}
+        if self._stages is not None:
+            meta["stages"] = self._stages.result().as_dict()
+        return meta
+
+    def _start_stage_tracking(self) -> None:
+        task = self.sim.task if self.sim is not None else None
+        self._stages = task.stage_detector() if hasattr(task, "stage_detector") else None
 
     @staticmethod
     def action_to_array(action: dict[str, Any]) -> NDArray[np.float64]:

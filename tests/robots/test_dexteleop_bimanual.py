@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import mujoco
@@ -225,3 +226,17 @@ def test_sensor_noise_and_saturation() -> None:
     with DexTeleopBimanual(cfg) as r:
         forces, _ = r.read_tactile()
     assert 0.01 < forces.std() < 0.1
+
+
+def test_episode_metadata_records_trial_physics_and_stages() -> None:
+    with DexTeleopBimanual(_config(task="ball_assembly")) as robot:
+        hold = _hold(robot.get_observation())
+        for _ in range(10):
+            robot.send_action(hold)
+        meta = robot.episode_metadata()
+    physics = meta["sim_task"]["physics"]
+    assert meta["sim_task"]["task"] == "ball_assembly"
+    assert "ball" in str(physics) and "mass" in str(physics)
+    assert set(meta["stages"]["stages"]) == {"grasped_lifted", "transported", "placed"}
+    assert meta["stages"]["success"] is False  # nobody grasped the ball
+    json.dumps(meta)  # goes into the dataset's episode metadata as JSON

@@ -119,9 +119,16 @@ def record(
 
         def announce(saved: SavedEpisode) -> None:
             loop.status_line.end_line()
+            stages = saved.extra.get("stages", {}).get("stages", {})
+            reached = (
+                " ; stages "
+                + ", ".join(f"{k} {'ok' if v['passed'] else 'no'}" for k, v in stages.items())
+                if stages
+                else ""
+            )
             print(
                 f"saved episode {saved.episode_index} ({saved.length} frames, "
-                f"{saved.save_time_s:.2f} s) -> {root} ; MCAP {root / saved.mcap}",
+                f"{saved.save_time_s:.2f} s) -> {root} ; MCAP {root / saved.mcap}{reached}",
                 flush=True,
             )
 

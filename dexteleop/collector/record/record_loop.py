@@ -124,13 +124,16 @@ class RecordLoop:
                     logger.info("episode %d re-recorded: %d frames discarded", done, n)
                     summary.rerecorded += 1
                 elif self.writer.pending_frames:
-                    saved = self.writer.save_episode(
-                        {
-                            "dropped_frames": result.dropped,
-                            "peak_force_n": round(result.peak_force, 4),
-                            "loop_hz": round(result.loop_hz, 3),
-                        }
-                    )
+                    extra: dict[str, Any] = {
+                        "dropped_frames": result.dropped,
+                        "peak_force_n": round(result.peak_force, 4),
+                        "loop_hz": round(result.loop_hz, 3),
+                    }
+                    # Simulated robots add the task's trial physics and the stages reached.
+                    meta_fn = getattr(self.robot, "episode_metadata", None)
+                    if callable(meta_fn):
+                        extra.update(meta_fn())
+                    saved = self.writer.save_episode(extra)
                     summary.saved.append(saved)
                     if self.on_saved is not None:
                         self.on_saved(saved)
