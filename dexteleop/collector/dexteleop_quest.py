@@ -13,6 +13,7 @@ Without feedback (stock ``lerobot-record`` sends none) the residual sees no cont
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from functools import cached_property
@@ -79,6 +80,7 @@ class DexTeleopQuest(Teleoperator):
         )
         self.source: TrackingSource | None = None
         self.layout: dict[str, NDArray[np.float64]] | None = None
+        self._seed_offset = 0
         self.ticks = 0
         self.stale_frames = 0
         self.last_step: TeleopStep | None = None
@@ -117,6 +119,7 @@ class DexTeleopQuest(Teleoperator):
     def connect(self, calibrate: bool = True) -> None:
         if self.is_connected:
             raise DeviceAlreadyConnectedError(f"{self} is already connected")
+        self._reset_state()
         self.source = self._make_source()
         self.source.connect()
         if self.config.source == "quest":
@@ -126,7 +129,6 @@ class DexTeleopQuest(Teleoperator):
                 f"Quest page: https://<this-machine>:{cfg.https_port}/?token={token} "
                 f"(or http://localhost:{cfg.http_port}/?token={token} through adb reverse)"
             )
-        self._reset_state()
 
     def disconnect(self) -> None:
         if not self.is_connected:
@@ -136,22 +138,31 @@ class DexTeleopQuest(Teleoperator):
         self.source = None
 
     # ---------------------------------------------------------------- episodes
-    def prepare_episode(self, layout: dict[str, NDArray[np.float64]] | None = None) -> None:
+    def prepare_episode(
+        self, layout: dict[str, NDArray[np.float64]] | None = None, seed_offset: int = 0
+    ) -> None:
         """Start an episode: reset the filters and, for the scripted operator, re-plan the
-        script from the task's object layout (what a person sees on the table)."""
+        script from the task's object layout (what a person sees on the table), with seed
+        ``scripted.seed + seed_offset``."""
         self.layout = layout
+        self._seed_offset = seed_offset
+        # Reset first: the scripted operator starts its clock (the tick count) at connect.
+        self._reset_state()
         if self.is_connected and self.config.source == "scripted":
             assert self.source is not None
             self.source.disconnect()
             self.source = self._make_source()
             self.source.connect()
-        self._reset_state()
 
     def on_episode_start(
         self, index: int, layout: dict[str, NDArray[np.float64]] | None = None
     ) -> None:
-        """Record-loop hook: episode ``index`` starts (see :meth:`prepare_episode`)."""
-        self.prepare_episode(layout)
+        """Record-loop hook: episode ``index`` starts (see :meth:`prepare_episode`).
+
+        The scripted operator's seed advances with the episode index, so a dataset holds
+        varied (yet reproducible) demonstrations.
+        """
+        self.prepare_episode(layout, seed_offset=index)
 
     @property
     def force_window(self) -> tuple[float, float]:
@@ -283,7 +294,8 @@ class DexTeleopQuest(Teleoperator):
             return McapReplaySource(cfg.mcap_path, speed=cfg.mcap_speed, clock=self._now)
         from dexteleop.collector.scripted_task_operator import make_scripted_operator
 
-        return make_scripted_operator(cfg.scripted, self.layout, self.operator_to_robot, self._now)
+        scripted = dataclasses.replace(cfg.scripted, seed=cfg.scripted.seed + self._seed_offset)
+        return make_scripted_operator(scripted, self.layout, self.operator_to_robot, self._now)
 
     def _update_tele(self, world: TrackingFrame | None, now: float) -> NDArray[np.bool_]:
         """Update ``_q_tele`` from a world-frame frame; returns which hands were usable."""

@@ -124,3 +124,21 @@ def test_gesture_engagement_waits_for_the_operator() -> None:
     teleop.engage()
     assert teleop.engaged
     teleop.disconnect()
+
+
+def test_next_episode_restarts_the_scripted_operator_with_a_new_seed() -> None:
+    layout = nominal_layout("ball_assembly")
+
+    def episode(teleop: DexTeleopQuest, index: int) -> np.ndarray:
+        teleop.on_episode_start(index, layout)
+        hands = []
+        for _ in range(40):
+            teleop.get_action()
+            hands.append(teleop.last_step.human_joints.copy())
+        assert teleop.last_step.human_valid.all()  # frames flow at once in every episode
+        return np.array(hands)
+
+    with DexTeleopQuest(DexTeleopQuestConfig()) as teleop:
+        first, second, again = episode(teleop, 0), episode(teleop, 1), episode(teleop, 0)
+    np.testing.assert_allclose(again, first)  # same seed, same stream
+    assert np.abs(second - first).max() > 1e-4  # episode 1 draws another seed

@@ -113,7 +113,13 @@ class RecordLoop:
         summary = RecordSummary()
         done = self.writer.num_episodes if self.writer is not None else 0
         target = done + self.num_episodes
+        first = True
         while done < target:
+            if not first:
+                # Sim scenes reset right before each episode (also with no reset period), so
+                # the reset period's teleoperation cannot disturb the next start.
+                self._reset_scene()
+            first = False
             self._start_episode(done)
             result = self.run_phase(record=True, duration_s=self.episode_time_s, episode=done)
             summary.episodes.append(result)
@@ -144,7 +150,6 @@ class RecordLoop:
                 summary.stopped_early = done < target
                 break
             if (done < target or rerecord) and self.reset_time_s > 0:
-                self._reset_scene()
                 self.run_phase(record=False, duration_s=self.reset_time_s, episode=done)
                 if self.control.quit:
                     summary.stopped_early = True
