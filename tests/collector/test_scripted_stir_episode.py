@@ -5,10 +5,11 @@ retargeting -> tactile residual -> simulated robot; the task's stage detector sc
 
 The script's wrist poses are first checked against the arms' IK (every pose reachable
 from the home configuration without a branch jump), as a planner would before running
-physics. The scored stages are not asserted yet: in this episode the left hand's side
-grasp still pushes the cup away across the table as it closes, and the right pinch
-closes beside the spoon handle without touching it. What is asserted holds for any sound
-run: bounded pad forces, the cup never knocked over, nothing dropped on the floor.
+physics. Stage 1 (the left hand's thumb-index-middle side grasp holds the cup lifted
+off the table) is asserted; stage 2 is not yet: the right pinch now closes on the spoon
+handle and pulls the spoon out of its stand, but the spoon swings about the two pad
+contacts and falls during the transport. The rest holds for any sound run: bounded pad
+forces, the cup never knocked over, nothing dropped on the floor.
 """
 
 from __future__ import annotations
@@ -82,6 +83,11 @@ def episode():
 def test_fingertip_forces_stay_sane(episode) -> None:
     _, f_max = episode
     assert np.isfinite(f_max) and f_max < MAX_PAD_FORCE_N
+
+
+def test_cup_is_held_and_lifted(episode) -> None:
+    result, _ = episode
+    assert result.passed[result.names.index("cup_held")], result.as_dict()
 
 
 def test_cup_stays_upright_and_nothing_is_dropped(episode) -> None:

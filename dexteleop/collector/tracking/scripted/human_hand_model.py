@@ -63,20 +63,23 @@ _THUMB_CACHE: dict[float, tuple[NDArray, NDArray, NDArray]] = {}
 
 @dataclass(frozen=True)
 class GraspParams:
-    """Hand shape: pre-shape, closure, pinch and sphere, each in [0, 1]."""
+    """Hand shape: pre-shape, closure, pinch, sphere and ring/little share, each in [0, 1]."""
 
     preshape: float = 0.0
     closure: float = 0.0
     pinch: float = 0.0
     sphere: float = 0.0
+    ring_little: float = 1.0
 
     def clipped(self) -> GraspParams:
         c = lambda v: float(np.clip(v, 0.0, 1.0))  # noqa: E731
-        return GraspParams(c(self.preshape), c(self.closure), c(self.pinch), c(self.sphere))
+        return GraspParams(
+            c(self.preshape), c(self.closure), c(self.pinch), c(self.sphere), c(self.ring_little)
+        )
 
     def with_closure(self, closure: float) -> GraspParams:
         """The same shape at another closure."""
-        return GraspParams(self.preshape, closure, self.pinch, self.sphere)
+        return GraspParams(self.preshape, closure, self.pinch, self.sphere, self.ring_little)
 
     @staticmethod
     def lerp(a: GraspParams, b: GraspParams, s: float) -> GraspParams:
@@ -85,6 +88,7 @@ class GraspParams:
             a.closure + s * (b.closure - a.closure),
             a.pinch + s * (b.pinch - a.pinch),
             a.sphere + s * (b.sphere - a.sphere),
+            a.ring_little + s * (b.ring_little - a.ring_little),
         )
 
 
@@ -116,6 +120,9 @@ class HumanHandModel:
     @staticmethod
     def _finger_angles(name: str, g: GraspParams) -> tuple[float, float, float, float]:
         """(spread, MCP, PIP, DIP) flexion angles, rad."""
+        if name in ("ring", "little") and g.ring_little < 1.0:
+            k = g.ring_little
+            g = GraspParams(k * g.preshape, k * g.closure, g.pinch, g.sphere)
         mcp = 0.25 * g.preshape + g.closure * (1.45 - 0.25 * g.preshape)
         pip = 0.35 * g.preshape + g.closure * (1.6 - 0.35 * g.preshape)
         dip = 0.2 * g.preshape + g.closure * (1.0 - 0.2 * g.preshape)

@@ -17,6 +17,10 @@ from dexteleop.collector.tracking.scripted.operator_script import (
     OperatorScript,
     wrist_orientation,
 )
+from dexteleop.collector.tracking.scripted.robot_hand_preview import (
+    PAD_RADIUS,
+    RobotHandPreview,
+)
 from dexteleop.errors import ConfigError
 from dexteleop.robots.models.sharpa_wave_constants import Side
 from dexteleop.spatial import matrix_to_quat, quat_to_matrix
@@ -27,22 +31,27 @@ _BALL_GRASP_PITCH = 0.5
 _SEAT_DEPTH = 0.025
 _SQUEEZE = 0.0
 OPEN = GraspParams(0.0, 0.0, 0.0)
-# Stir in Cup. Left hand: wrist pitch [rad] (fingers tipped down so the forearm clears
-# the table), pre-shape [0-1], how far back (-X) the open hand comes in so its thumb
-# clears the cup [m], closure added past the cup's first touch [closure units] (the servos then
-# press into the wall), and the lowest hand point's clearance over the table [m]. Right
-# hand: closure of the three free fingers in the pinch [closure units] (curled so their
-# tips stay above the rim while stirring), how far the spoon is pulled up its axis to
-# clear the stand [m], and the tip's height over the cup's base while stirring [m].
-_CUP_GRASP_PITCH = 0.5
+# Stir in Cup. Left hand: wrist pitch [rad] (fingers tipped a little down so the forearm
+# clears the table), pre-shape [0-1], closure added past the robot pads' first touch of the
+# cup [closure units] (the servos then press into the wall), the grasp centre's height
+# on the cup [share of the cup height] (below the rim, above the table for the little
+# finger), and how high above the rim the open hand comes in [m]. Right hand: how far the
+# spoon is pulled up its axis to clear the stand [m], the tip's height over the cup's
+# base while stirring [m], and how far on the palm side of the pinch the handle is when
+# the open hand arrives [m].
+_CUP_GRASP_PITCH = 0.25
 _CUP_PRESHAPE = 0.3
-_THUMB_CLEARANCE = 0.012
-_CUP_SEAT_DEPTH = 0.02
 _CUP_SQUEEZE = 0.1
-_TABLE_CLEARANCE = 0.008
-_PINCH_CURL = 0.5
+_CUP_GRIP_HEIGHT = 0.6
+_CUP_ABOVE_RIM = 0.05
 _SPOON_PULL = 0.12
 _STIR_TIP_HEIGHT = 0.04
+_PINCH_APPROACH = 0.04
+# How far the handle is turned from the hand's lateral axis towards the wrist [rad].
+_PINCH_TILT = 0.6
+# Pinch keyframes while closing: the wrist keeps the handle between the thumb and index
+# pads at each, as an operator watching the robot hand would.
+_PINCH_STEPS = 4
 
 
 def rest_position(side: Side) -> tuple[float, float, float]:
@@ -166,56 +175,53 @@ def ball_assembly_script(
     return OperatorScript({side: kfs, other: _idle(other, kfs[-1].t)}, "ball_assembly")
 
 
-def cylinder_grasp(
-    model: HumanHandModel,
-    side: Side,
+def robot_cylinder_grasp(
+    preview: RobotHandPreview,
+    R_world_wrist: NDArray,
     radius: float,
-    axis_wrist: NDArray,
-    preshape: float = 1.0,
-    pad: float = 0.005,
+    shape: GraspParams,
 ) -> tuple[float, NDArray[np.float64]]:
-    """Fingertip grasp of a cylinder (a cup) from its side: the closure at which the thumb
-    tip and the index/middle tip midpoint, opposed across the cylinder, first touch a wall
-    of ``radius`` m, and the axis point midway between them in the wrist frame, m.
+    """Closure at which the *robot* thumb pad and index/middle pads, opposed across an
+    upright cylinder (a cup), first touch a wall of ``radius`` m, and the axis point
+    midway between them in the wrist frame, m.
 
-    Like :func:`sphere_grasp`, but only the tips' separation across the axis counts
-    (``axis_wrist``: the cylinder's axis in the wrist frame), so a hand tilted along the
-    cup still closes until it touches the wall. ``preshape`` below 1 keeps the ring and
-    little fingers straighter, so they do not curl into the cup's volume before closing.
+    Uses the robot pads the retargeter produces (:class:`RobotHandPreview`), since the
+    robot's pads sit elsewhere than the human fingertips; only their separation across
+    the world vertical counts, with the pad capsules' radius on each side.
     """
-    a = np.asarray(axis_wrist, dtype=float)
-    a = a / np.linalg.norm(a)
-    for c in np.linspace(0.0, 1.0, 201):
-        tips = model.fingertips(GraspParams(preshape, float(c), 0.0, 1.0), side)
-        fingers = 0.5 * (tips[1] + tips[2])
-        gap = tips[0] - fingers
-        if np.linalg.norm(gap - a * (gap @ a)) <= 2.0 * (radius + pad):
-            return float(c), 0.5 * (tips[0] + fingers)
+    z = np.array([0.0, 0.0, 1.0])
+    for c in np.linspace(0.0, 1.0, 101):
+        P = preview.pads(shape.with_closure(float(c)))
+        fingers = 0.5 * (P[1] + P[2])
+        gap = R_world_wrist @ (fingers - P[0])
+        if np.linalg.norm(gap - z * (gap @ z)) <= 2.0 * (radius + PAD_RADIUS):
+            return float(c), 0.5 * (P[0] + fingers)
     raise ConfigError(f"a cylinder of radius {radius!r} m is too thin for a fingertip grasp")
 
 
-def pinch_point(model: HumanHandModel, side: Side, grasp: GraspParams) -> NDArray[np.float64]:
-    """Midpoint of the thumb and index tips at ``grasp``, wrist frame, m."""
-    tips = model.fingertips(grasp, side)
-    return 0.5 * (tips[0] + tips[1])
+def frame_from_axes(
+    a_local: NDArray, b_local: NDArray, a_world: NDArray, b_world: NDArray
+) -> NDArray:
+    """Rotation taking ``a_local`` to ``a_world`` and ``b_local`` (made orthogonal to
+    ``a_local``) towards ``b_world`` (made orthogonal to ``a_world``)."""
+
+    def triad(a: NDArray, b: NDArray) -> NDArray:
+        a = np.asarray(a, float) / np.linalg.norm(a)
+        b = np.asarray(b, float) - a * (np.asarray(b, float) @ a)
+        if np.linalg.norm(b) < 1e-6:
+            raise ConfigError(f"directions {a!r} and {b!r} are parallel")
+        b = b / np.linalg.norm(b)
+        return np.column_stack([a, b, np.cross(a, b)])
+
+    return triad(a_world, b_world) @ triad(a_local, b_local).T
 
 
-def rod_pinch_orientation(axis_up: NDArray, palm_towards: NDArray) -> NDArray[np.float64]:
-    """Wrist quaternion (w, x, y, z) pinching a rod along its axis, fingers down.
-
-    The fingers (wrist -Z) point along the rod towards its lower end (``-axis_up``), so
-    the rest of the fingers lie beside the rod instead of across it, and the palm faces
-    ``palm_towards`` made orthogonal to the rod (wrist -Y, the pinch direction).
-    """
-    z = np.asarray(axis_up, dtype=float)
-    z = z / np.linalg.norm(z)
-    palmar = np.asarray(palm_towards, dtype=float)
-    palmar = palmar - z * (palmar @ z)
-    if np.linalg.norm(palmar) < 1e-6:
-        raise ConfigError(f"palm direction {palm_towards!r} is parallel to the rod {axis_up!r}")
-    y = -palmar / np.linalg.norm(palmar)
-    x = np.cross(y, z)
-    return matrix_to_quat(np.column_stack([x, y, z]))
+def robot_pinch(preview: RobotHandPreview, grasp: GraspParams) -> tuple[NDArray, NDArray]:
+    """Midpoint of the robot thumb and index pads at ``grasp`` (reached by closing from the
+    open hand) and the unit thumb-to-index direction, wrist frame."""
+    P = preview.pads(grasp)
+    d = P[1] - P[0]
+    return 0.5 * (P[0] + P[1]), d / np.linalg.norm(d)
 
 
 def stir_in_cup_script(
@@ -266,36 +272,31 @@ def stir_in_cup_script(
         raise ConfigError(f"speed is {speed!r}; expected > 0")
     if not 0.0 < loop_radius < cup_radius:
         raise ConfigError(f"loop_radius is {loop_radius!r} m; expected in (0, {cup_radius})")
-    robot = HumanHandModel(robot_hand_scale)
     d = 1.0 / speed
     rest_q = wrist_orientation(pitch=0.3)
 
     # -- left hand: cup ------------------------------------------------------------------
-    # Palm towards -Y, thumb up, fingers tipped down so the forearm clears the table.
+    # Palm towards -Y, thumb up, fingers forward and tipped a little down: the thumb pad
+    # presses the cup's back (-X), the index and middle pads its front (+X), the ring and
+    # little fingers stay straight (curled, they would dig into the cup's near side and
+    # push it away with nothing opposing them).
     ql = wrist_orientation(pitch=_CUP_GRASP_PITCH, roll=-np.pi / 2)
     Rl = quat_to_matrix(ql)
-    contact, centre = cylinder_grasp(
-        robot, "left", cup_radius, Rl.T @ np.array([0.0, 0.0, 1.0]), _CUP_PRESHAPE
-    )
-    cup_grip = GraspParams(_CUP_PRESHAPE, contact + _CUP_SQUEEZE, 0.0, 1.0)
-    cup_open = GraspParams(_CUP_PRESHAPE, 0.0, 0.0, 1.0)
-    # Seat the tips past the cup's widest line (as the ball grasp does), so the ring and
-    # little fingers, curling into the palm side of the cup, push it into the grasp.
-    centre = centre + np.array([0.0, _CUP_SEAT_DEPTH, 0.0]) @ Rl
-    P_open, _, radii = robot.compute_joints(cup_open, "left")
-    below = float(np.max(-(Rl @ (P_open - centre).T)[2] + radii))  # hand reach below centre
-    grip_z = max(below + _TABLE_CLEARANCE, 0.5 * cup_height)
-    grip = cup + np.array([0.0, 0.0, grip_z])
+    left = RobotHandPreview("left", robot_hand_scale=robot_hand_scale)
+    cup_open = GraspParams(_CUP_PRESHAPE, 0.0, 0.0, 1.0, ring_little=0.0)
+    contact, centre = robot_cylinder_grasp(left, Rl, cup_radius, cup_open)
+    cup_grip = cup_open.with_closure(contact + _CUP_SQUEEZE)
+    grip = cup + np.array([0.0, 0.0, _CUP_GRIP_HEIGHT * cup_height])
 
     def L(c: NDArray) -> tuple[float, float, float]:
-        """Wrist putting the grasp centre on the cup axis point ``c`` (world, m)."""
+        """Wrist putting the robot grasp centre on the cup axis point ``c`` (world, m)."""
         w = c - Rl @ centre
         return (float(w[0]), float(w[1]), float(w[2]))
 
-    side_off = np.array([0.0, 0.10, 0.0])  # beside the cup, fingers clear of it
-    # The open thumb is already where it touches the cup: come in with the hand moved back
-    # (-X) so the thumb clears the wall, then close while moving onto the grasp.
-    thumb_clear = np.array([-_THUMB_CLEARANCE, 0.0, 0.0])
+    # The open hand comes down over the cup (its pads clear the wall all round), then
+    # closes where it is.
+    above = grip + np.array([0.0, 0.0, cup_height * (1 - _CUP_GRIP_HEIGHT) + _CUP_ABOVE_RIM])
+    side_off = np.array([0.0, 0.10, 0.0])
     lifted = grip + np.array([0.0, 0.0, lift_height])
 
     # -- right hand: spoon ---------------------------------------------------------------
@@ -304,15 +305,37 @@ def stir_in_cup_script(
     if tip_to_grasp < 0.03:
         raise ConfigError("spoon grasp and tip positions coincide; expected the handle top")
     axis = axis / tip_to_grasp
-    qr = rod_pinch_orientation(axis, np.array([1.0, 0.0, 0.0]))
-    Rr = quat_to_matrix(qr)
-    pinch = GraspParams(0.3, _PINCH_CURL, 1.0)
+    # Handshake posture: fingers forward, thumb up, the handle upright in front of the
+    # palm across the hand (along the wrist's -X, index side up), so the thumb and index
+    # pads squeeze it from its two sides while the other fingers, straight, stay clear.
+    right = RobotHandPreview("right", robot_hand_scale=robot_hand_scale)
     pre_pinch = GraspParams(0.3, 0.0, 0.3)
-    mid = pinch_point(robot, "right", pinch)
+    pinch = GraspParams(0.3, 0.0, 1.0)
+    mid, u = robot_pinch(right, pinch)
+    # The handle runs across the thumb-index line, turned from the hand's lateral axis
+    # towards the wrist so the fingers tip down and the wrist and forearm stay clear of
+    # the table and the stand.
+    lateral = np.array([-1.0, 0.0, 0.0])
+    lateral = lateral - u * (lateral @ u)
+    lateral /= np.linalg.norm(lateral)
+    n = np.cross(lateral, u)
+    n = n if n[2] > 0 else -n
+    a_local = np.cos(_PINCH_TILT) * lateral + np.sin(_PINCH_TILT) * n
+    Rr = frame_from_axes(a_local, np.array([0.0, 0.0, -1.0]), axis, np.array([1.0, 0.0, 0.0]))
+    qr = matrix_to_quat(Rr)
+    # While closing, each keyframe keeps the handle on the midpoint of the current pads.
+    closing = [
+        GraspParams.lerp(pre_pinch, pinch, k / _PINCH_STEPS) for k in range(_PINCH_STEPS + 1)
+    ]
+    mids = [right.pads(g)[:2].mean(axis=0) for g in closing[:-1]] + [mid]
+    # The open hand arrives with the handle on the palm side of the pads, out of the
+    # thumb-index gap's mouth, then slides onto it.
+    mouth = np.cross(a_local / np.linalg.norm(a_local), u)
+    mouth = mouth if mouth[1] < 0 else -mouth  # palmar (-Y)
 
-    def R(g: NDArray) -> tuple[float, float, float]:
-        """Wrist putting the pinch point at spoon grasp point ``g`` (world, m)."""
-        w = g - Rr @ mid
+    def R(g: NDArray, m: NDArray = mid) -> tuple[float, float, float]:
+        """Wrist putting the pinch point ``m`` (wrist frame) at spoon point ``g`` (world, m)."""
+        w = g - Rr @ m
         return (float(w[0]), float(w[1]), float(w[2]))
 
     out = axis * _SPOON_PULL  # clears the stand with the bowl
@@ -321,29 +344,34 @@ def stir_in_cup_script(
     tip_at = lambda p: p + axis * tip_to_grasp  # noqa: E731
     over_cup = tip_at(cup_axis + np.array([0.0, 0.0, cup_height + 0.03]))
     stir_c = cup_axis + np.array([0.0, 0.0, _STIR_TIP_HEIGHT])
+    outside = mids[0] + _PINCH_APPROACH * mouth
 
     left_steps = [
         (0.0, rest_position("left"), rest_q, OPEN, "start"),
         (0.8, rest_position("left"), rest_q, OPEN, "start"),
-        (2.2, L(grip + side_off + thumb_clear + [0, 0, 0.03]), ql, cup_open, "reach cup"),
-        (3.0, L(grip + 0.3 * side_off + thumb_clear), ql, cup_open, "approach"),
-        (3.6, L(grip + thumb_clear), ql, cup_open, "pre-shape"),
-        (4.3, L(grip), ql, cup_grip, "close"),
-        (4.6, L(grip), ql, cup_grip, "grip"),
-        (5.4, L(lifted), ql, cup_grip, "lift"),
+        (2.2, L(above + side_off), ql, cup_open, "reach cup"),
+        (3.0, L(above), ql, cup_open, "approach"),
+        (3.7, L(grip), ql, cup_open, "descend"),
+        (4.4, L(grip), ql, cup_grip, "close"),
+        (4.7, L(grip), ql, cup_grip, "grip"),
+        (5.5, L(lifted), ql, cup_grip, "lift"),
     ]
     right_steps = [
         (0.0, rest_position("right"), rest_q, OPEN, "start"),
-        (2.0, rest_position("right"), rest_q, OPEN, "start"),
-        (3.5, R(spoon + out), qr, pre_pinch, "reach spoon"),
-        (4.3, R(spoon), qr, pre_pinch, "descend"),
-        (4.9, R(spoon), qr, pinch, "pinch"),
-        (5.3, R(spoon), qr, pinch, "hold"),
-        (6.3, R(spoon + out), qr, pinch, "pull out"),
-        (7.8, R(over_cup), qr, pinch, "transport"),
-        (8.8, R(tip_at(stir_c + [loop_radius, 0.0, 0.0])), qr, pinch, "dip"),
+        (0.8, rest_position("right"), rest_q, OPEN, "start"),
+        (3.3, R(spoon + [-0.05, 0.0, 0.03], outside), qr, pre_pinch, "reach spoon"),
+        (3.9, R(spoon, outside), qr, pre_pinch, "approach"),
+        (4.4, R(spoon, mids[0]), qr, pre_pinch, "slide in"),
     ]
-    t = 8.8
+    for k in range(1, _PINCH_STEPS + 1):
+        right_steps.append((4.4 + 0.15 * k, R(spoon, mids[k]), qr, closing[k], "pinch"))
+    right_steps += [
+        (5.3, R(spoon), qr, pinch, "hold"),
+        (6.5, R(spoon + out), qr, pinch, "pull out"),
+        (8.5, R(over_cup), qr, pinch, "transport"),
+        (9.5, R(tip_at(stir_c + [loop_radius, 0.0, 0.0])), qr, pinch, "dip"),
+    ]
+    t = 9.5
     per_loop, n_pts = 1.2, 8
     for _ in range(loops):
         for j in range(1, n_pts + 1):
@@ -355,8 +383,8 @@ def stir_in_cup_script(
         (t + 1.0, R(over_cup), qr, pinch, "lift out"),
         (t + 2.5, R(spoon + out), qr, pinch, "return"),
         (t + 3.3, R(spoon + 0.1 * out), qr, pinch, "place"),
-        (t + 3.8, R(spoon + 0.1 * out), qr, pre_pinch, "release"),
-        (t + 4.5, R(spoon + out), qr, OPEN, "retreat"),
+        (t + 3.8, R(spoon + 0.1 * out, mids[0]), qr, pre_pinch, "release"),
+        (t + 4.5, R(spoon + 0.1 * out, outside), qr, OPEN, "retreat"),
         (t + 5.7, rest_position("right"), rest_q, OPEN, "rest"),
     ]
     t_end = t + 5.7
@@ -364,7 +392,7 @@ def stir_in_cup_script(
         (t + 1.0, L(lifted), ql, cup_grip, "hold"),
         (t + 2.0, L(grip), ql, cup_grip, "put down"),
         (t + 2.6, L(grip), ql, cup_open, "release"),
-        (t + 3.4, L(grip + side_off + [0, 0, 0.03]), ql, OPEN, "retreat"),
+        (t + 3.4, L(above), ql, cup_open, "retreat"),
         (t_end, rest_position("left"), rest_q, OPEN, "rest"),
     ]
     hands: dict[Side, list[HandKeyframe]] = {
