@@ -52,6 +52,16 @@ _PINCH_TILT = 0.6
 # Pinch keyframes while closing: the wrist keeps the handle between the thumb and index
 # pads at each, as an operator watching the robot hand would.
 _PINCH_STEPS = 4
+# Closure of the middle, ring and little fingers in the pinch [closure units] (the pinch
+# thumb and index do not depend on it) and the ring/little share of it: curled, the middle
+# finger props the handle against the swing about the pads (0.3 keeps the spoon within
+# ~0.05 rad of vertical through the transport; >= 0.5 knocks it in its stand).
+_PINCH_CURL = 0.0
+_PINCH_RING_LITTLE = 1.0
+# World offset of the left grasp centre from the cup axis [m]: +0.01 in Y (away from the
+# palm) cuts the cup's drift on closing from ~3 cm to ~0.5 cm (seed 0), but with the
+# 0.03 m lift the cup then sits on the table too often for stage 1.
+_CUP_GRIP_SHIFT = (0.0, 0.0, 0.0)
 
 
 def rest_position(side: Side) -> tuple[float, float, float]:
@@ -290,7 +300,7 @@ def stir_in_cup_script(
 
     def L(c: NDArray) -> tuple[float, float, float]:
         """Wrist putting the robot grasp centre on the cup axis point ``c`` (world, m)."""
-        w = c - Rl @ centre
+        w = c + np.asarray(_CUP_GRIP_SHIFT) - Rl @ centre
         return (float(w[0]), float(w[1]), float(w[2]))
 
     # The open hand comes down over the cup (its pads clear the wall all round), then
@@ -310,7 +320,7 @@ def stir_in_cup_script(
     # pads squeeze it from its two sides while the other fingers, straight, stay clear.
     right = RobotHandPreview("right", robot_hand_scale=robot_hand_scale)
     pre_pinch = GraspParams(0.3, 0.0, 0.3)
-    pinch = GraspParams(0.3, 0.0, 1.0)
+    pinch = GraspParams(0.3, _PINCH_CURL, 1.0, ring_little=_PINCH_RING_LITTLE)
     mid, u = robot_pinch(right, pinch)
     # The handle runs across the thumb-index line, turned from the hand's lateral axis
     # towards the wrist so the fingers tip down and the wrist and forearm stay clear of
