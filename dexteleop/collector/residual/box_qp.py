@@ -143,7 +143,7 @@ class BoxQPSolver:
             return BoxQPResult(np.zeros(0), 0, True, 0.0)
         # Jacobi scaling: x = s * y with s = diag(H)^-1/2, so diag(Hs) = 1.
         s = 1.0 / np.sqrt(np.diag(H))
-        Hs = H * np.outer(s, s)
+        Hs = H * (s[:, None] * s)  # np.outer(s, s), without its overhead
         gs = g * s
         ys_lo = lo / s
         ys_hi = hi / s
@@ -201,4 +201,4 @@ def _unscaled_kkt(
 ) -> float:
     x = y * s
     grad = grad_scaled / s
-    return float(np.max(np.abs(x - np.clip(x - grad, lo, hi))))
+    return float(np.max(np.abs(x - np.minimum(np.maximum(x - grad, lo), hi))))

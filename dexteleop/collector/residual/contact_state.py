@@ -127,11 +127,13 @@ def object_centers(
     """Per-group mean of the active contact points (eq. 6) and lever arms (eq. 7)."""
     centers = np.full((len(groups), 3), np.nan)
     lever_arms = np.zeros((NUM_FINGERTIPS, 3))
+    is_active = active.tolist()  # Python bools: indexing a numpy array per element is slow
     for gi, group in enumerate(groups):
-        idx = [i for i in group if active[i]]
+        idx = [i for i in group if is_active[i]]
         if not idx:
             continue
-        centers[gi] = points[idx].mean(axis=0)
+        # np.mean's own sum-then-divide, without its dispatch overhead.
+        centers[gi] = np.add.reduce(points[idx], axis=0) / len(idx)
         lever_arms[idx] = points[idx] - centers[gi]
     return centers, lever_arms
 
@@ -173,7 +175,7 @@ class ContactState:
         valid = np.isfinite(forces).all(axis=1) & np.isfinite(points).all(axis=1)
         forces = np.where(valid[:, None], forces, 0.0)
         points = np.where(valid[:, None], points, 0.0)
-        magnitudes = np.linalg.norm(forces, axis=1)
+        magnitudes = np.sqrt(np.add.reduce(forces * forces, axis=1))  # np.linalg.norm's formula
         cfg = self.config
         self.in_contact = update_hysteresis(
             magnitudes, self.in_contact, cfg.f_release, cfg.f_contact

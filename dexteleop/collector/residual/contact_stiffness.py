@@ -61,6 +61,9 @@ class ContactStiffness:
         """(k,) stiffness ``K_i`` [N/m] from (k, 3, 56) Jacobians [m/rad], (k, 3) unit normals."""
         J = np.asarray(jacobians, dtype=float)
         n = np.asarray(normals, dtype=float)
-        Jn = np.einsum("ij,ijk->ik", n, J)  # (k, 56): n^T J_i, m/rad
-        servo = Jn**2 @ self.joint_compliance  # n^T J Kp^-1 J^T n, m/N
+        return self.from_normal_rows(np.einsum("ij,ijk->ik", n, J))
+
+    def from_normal_rows(self, normal_rows: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(k,) stiffness ``K_i`` [N/m] from the (k, 56) rows ``n_i^T J_i`` [m/rad]."""
+        servo = normal_rows**2 @ self.joint_compliance  # n^T J Kp^-1 J^T n, m/N
         return 1.0 / (servo + self.pad_compliance)

@@ -22,6 +22,7 @@ branches (``"arm_hand"``) of hands holding an active contact are variables.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -116,7 +117,7 @@ def residual_bounds(
 
 def deadband(r: NDArray[np.float64], epsilon: float) -> NDArray[np.float64]:
     """Radial deadband of eq. 13: 0 inside the ball ``||r|| <= eps``, shrunk by ``eps`` outside."""
-    norm = float(np.linalg.norm(r))
+    norm = math.sqrt(float(r @ r))  # np.linalg.norm's own formula, without its overhead
     if norm <= epsilon:
         return np.zeros_like(r)
     return (1.0 - epsilon / norm) * r
@@ -215,6 +216,7 @@ class ResidualProblem:
         self.tau_target = np.asarray(config.torque_target, dtype=float)
         self.hand_only = config.residual_joints == "hand"
         self.correctable = residual_joint_mask(config.residual_joints)
+        self._joints_cache: dict[bytes, NDArray[np.intp]] = {}
 
     def build(
         self,
@@ -250,7 +252,8 @@ class ResidualProblem:
         # hand and held object together, so it changes no grasp force.
         c = np.where(self.correctable, np.asarray(q_cmd_prev, dtype=float) - q_tele, 0.0)
         active = contact.active
-        joints = branch_joints(active, self.hand_only)
+        act = np.flatnonzero(active)
+        joints = self._branch_joints(active)
         w = contact.weights
         n_groups = len(contact.groups)
         r = np.zeros(NUM_FINGERTIPS)
@@ -265,7 +268,13 @@ class ResidualProblem:
             out=np.zeros_like(contact.forces),
             where=mags[:, None] > 0,
         )
-        K = self.contact_stiffness(J_all, normals, active)
+        # n_i^T J_i of the active fingertips, all 56 joints: the stiffness model and the force
+        # sensitivity G both need it.
+        J_act = J_all[act]  # (a, 3, 56)
+        normal_rows = np.einsum("ij,ijk->ik", normals[act], J_act)  # (a, 56) [m/rad]
+        K = np.full(NUM_FINGERTIPS, cfg.stiffness)
+        if self._stiffness_model is not None and act.size:
+            K[act] = self._stiffness_model.from_normal_rows(normal_rows)
         # Fingertip displacement the applied residual commands, re-expressed against today's
         # operator command [m]; the measured force responds to it through K_i.
         Jc = J_all @ c
@@ -301,31 +310,33 @@ class ResidualProblem:
             inside = r[active] == 0.0
             step[active] = np.where(inside, give, step[active])
 
-        J = J_all[:, :, joints]  # (10, 3, n)
+        J = J_act[:, :, joints]  # (a, 3, n): active fingertips only, row k is fingertip act[k]
         n = joints.size
         # Predicted force magnitudes after the residual: fhat - G dq.
         G = np.zeros((NUM_FINGERTIPS, n))
-        G[active] = K[active, None] * np.einsum("ij,ijk->ik", normals[active], J[active])
+        G[act] = K[act, None] * normal_rows[:, joints]
         rows: list[NDArray[np.float64]] = []
         targets: list[NDArray[np.float64]] = []
-        if cfg.lambda_f > 0.0:
-            for i in np.flatnonzero(active):
-                sw = np.sqrt(cfg.lambda_f * w[i])
-                rows.append(-sw * J[i])
-                targets.append(sw * (Jc[i] + step[i] * normals[i]))
+        if cfg.lambda_f > 0.0 and act.size:
+            # All active fingertips' rows at once (3 per fingertip, fingertip order).
+            sw = np.sqrt(cfg.lambda_f * w[act])
+            rows.append((-sw[:, None, None] * J).reshape(3 * act.size, n))
+            targets.append((sw[:, None] * (Jc[act] + step[act, None] * normals[act])).ravel())
         n_local = len(rows)
         if balance:
             Kf, Kt = cfg.stiffness, cfg.torque_stiffness
             alpha = cfg.force_gain
+            is_active = active.tolist()
+            row_of = np.cumsum(active) - 1  # fingertip -> its row in J
             for gi, group in enumerate(contact.groups):
-                idx = [i for i in group if active[i]]
+                idx = [i for i in group if is_active[i]]
                 if len(idx) < 2:
                     # One contact is a push, not a grasp: its net force cannot balance.
                     continue
                 wg = w[idx]
                 f_meas = contact.forces[idx]
                 F = wg @ f_meas
-                tau = wg @ np.cross(contact.lever_arms[idx], f_meas)
+                tau = wg @ _cross_rows(contact.lever_arms[idx], f_meas)
                 rF[gi] = deadband(F - self.F_target, cfg.epsilon_force)
                 rT[gi] = deadband(tau - self.tau_target, cfg.epsilon_torque)
                 # Net force change per dq, each fingertip through its own stiffness, divided
@@ -333,9 +344,10 @@ class ResidualProblem:
                 # incremental about the applied residual like l_F: A (dq - c) + alpha r / K.
                 wk = wg * K[idx]
                 skew = _skew_stack(contact.lever_arms[idx])
-                A_F = -np.einsum("i,ijk->jk", wk / Kf, J[idx])
+                J_g = J[row_of[idx]]
+                A_F = -np.einsum("i,ijk->jk", wk / Kf, J_g)
                 A_Fc = -np.einsum("i,ij->j", wk / Kf, Jc[idx])
-                A_tau = -np.einsum("i,ijl,ilk->jk", wk / Kt, skew, J[idx])
+                A_tau = -np.einsum("i,ijl,ilk->jk", wk / Kt, skew, J_g)
                 A_tauc = -np.einsum("i,ijl,il->j", wk / Kt, skew, Jc[idx])
                 if cfg.lambda_fb > 0.0:
                     s = np.sqrt(cfg.lambda_fb)
@@ -353,7 +365,7 @@ class ResidualProblem:
         lo, hi = lo[joints], hi[joints]
         m_local = sum(row.shape[0] for row in rows[:n_local])
         H = 2.0 * (M[:m_local].T @ M[:m_local])
-        H[np.diag_indices(n)] += self.nominal_weights[joints] + lam_s
+        H.flat[:: n + 1] += self.nominal_weights[joints] + lam_s
         g = 2.0 * (M[:m_local].T @ b[:m_local]) - lam_s * dq_prev[joints]
         local_qp = None
         if M.shape[0] > m_local:
@@ -374,6 +386,17 @@ class ResidualProblem:
             force_sensitivity=G,
             local_qp=local_qp,
         )
+
+    def _branch_joints(self, active: NDArray[np.bool_]) -> NDArray[np.intp]:
+        # branch_joints depends only on which hands hold a contact: cached per pattern
+        # (read-only, the arrays are shared between ticks).
+        key = active.reshape(len(SIDES), FINGERS_PER_HAND).any(axis=1).tobytes()
+        joints = self._joints_cache.get(key)
+        if joints is None:
+            joints = branch_joints(active, self.hand_only)
+            joints.flags.writeable = False
+            self._joints_cache[key] = joints
+        return joints
 
     def contact_stiffness(
         self,
@@ -404,3 +427,12 @@ def _skew_stack(p: NDArray[np.float64]) -> NDArray[np.float64]:
     S[:, 1, 0], S[:, 1, 2] = p[:, 2], -p[:, 0]
     S[:, 2, 0], S[:, 2, 1] = -p[:, 1], p[:, 0]
     return S
+
+
+def _cross_rows(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Row-wise ``a x b`` of (k, 3) arrays (np.cross is several times slower on tiny arrays)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out

@@ -36,10 +36,9 @@ from dexteleop.spatial import rpy_to_matrix
 # ``<side>_palm`` site position in the palm frame [m] (as placed by the hand model).
 PALM_SITE_POS: tuple[float, float, float] = (0.01, 0.0, 0.06)
 _LEVELS = 5  # longest chain (thumb, pinky); shorter chains get leading identity levels
+# Chain levels of :meth:`HandKinematics.chain_transforms`: the joints plus the fingertip frame.
+CHAIN_LEVELS = _LEVELS + 1
 _DUMMY = NUM_HAND_JOINTS  # column of the padding "joint", always at angle 0
-# (cos, sin) -> [[cos, -sin], [sin, cos]]: gather pattern and signs.
-_CS_PERM = np.array([[0, 1], [1, 0]])
-_CS_SIGN = np.array([[1.0, -1.0], [1.0, 1.0]])
 
 
 class HandFK(NamedTuple):
@@ -95,9 +94,7 @@ class HandKinematics:
                 names[j.child] = (f, lvl)
         R_el = rpy_to_matrix(ELASTOMER_RPY)
         # Fingertip origin in the distal-phalanx frame: along the pad frame's -Y.
-        self._tip_off = np.stack(  # (5, 3, 1) for a batched matmul
-            [R_el @ np.array([0.0, -FINGERTIP_OFFSET[f], 0.0]) for f in FINGERS]
-        )[:, :, None]
+        tip_off = np.stack([R_el @ np.array([0.0, -FINGERTIP_OFFSET[f], 0.0]) for f in FINGERS])
 
         # Flat point table: 25 chain-level origins, 5 fingertips, 2 fixed palm points.
         self._names: dict[str, int] = {}
@@ -127,11 +124,20 @@ class HandKinematics:
         self._plans: dict[bytes, tuple[NDArray, ...]] = {}
         self._points_buf = np.zeros((32, 3))
         self._points_buf[30:] = self._fixed_points
-        self._A = np.zeros((_LEVELS, 5, 4, 4))
-        self._A[..., :3, :3] = self._Rfix.transpose(1, 0, 2, 3)
-        self._A[..., :3, 3] = self._pfix.transpose(1, 0, 2)
+        # Per level local transforms A = [Rfix Rz(q), pfix] (level, finger, 4, 4), contiguous
+        # per level for the chain matmuls. One extra constant level carries the fingertip
+        # offset, so fingertips come out of the chain like every other origin.
+        self._A = np.zeros((CHAIN_LEVELS, 5, 4, 4))
+        self._A[:_LEVELS, :, :3, :3] = self._Rfix.transpose(1, 0, 2, 3)
+        self._A[:_LEVELS, :, :3, 3] = self._pfix.transpose(1, 0, 2)
+        self._A[_LEVELS, :, :3, :3] = np.eye(3)
+        self._A[_LEVELS, :, :3, 3] = tip_off
         self._A[..., 3, 3] = 1.0
-        self._Rfix_xy = self._A[..., :3, :2].copy()  # x, y columns of the fixed rotations
+        # Rz(q) only mixes the x and y columns: with u = x + i y (complex, per row) of the
+        # fixed rotation, u * exp(-i q) = (c x + s y) + i (c y - s x) holds both new columns,
+        # interleaved exactly as A[..., :3, :2] lays them out in memory.
+        R_xy = self._A[:_LEVELS, :, :3, :2]
+        self._Rfix_u = R_xy[..., 0] + 1j * R_xy[..., 1]  # (level, finger, 3)
 
     @property
     def keypoint_names(self) -> tuple[str, ...]:
@@ -148,23 +154,51 @@ class HandKinematics:
                 f"{', '.join(sorted(self._names))}"
             ) from None
 
-    def compute_fk(self, q: NDArray[np.float64]) -> HandFK:
-        """Keypoint positions [m], joint origins and axes (palm frame) at joints ``q`` [rad]."""
+    def chain_transforms(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Palm-frame poses (CHAIN_LEVELS, 5, 4, 4) of every chain level per finger at ``q``.
+
+        Levels 0-4 are the joint frames (translation: joint origin [m], third column: joint
+        axis; padded levels of 4-joint fingers are identities at the palm), level 5 is the
+        fingertip frame (its translation is the fingertip position [m]). Row 3 of every
+        pose is (0, 0, 0, 1).
+        """
         qe = self._qbuf
         qe[:NUM_HAND_JOINTS] = q
-        cs = np.exp(1j * qe[self._jidx_ext]).view(np.float64).reshape(_LEVELS, 5, 2)
-        # Per level local transform A = [Rfix Rz(q), pfix]: Rz(q) only mixes the x and y columns.
-        A = self._A.copy()  # (level, finger, 4, 4): contiguous per level for the matmuls
-        A[..., :3, :2] = self._Rfix_xy @ (cs[..., _CS_PERM] * _CS_SIGN)
-        T = np.empty((_LEVELS, 5, 4, 4))
+        rot = self._Rfix_u * np.exp(-1j * qe[self._jidx_ext])[..., None]
+        A = self._A  # scratch: only the rotation columns change, and nothing else keeps it
+        A[:_LEVELS, :, :3, :2] = rot.view(np.float64).reshape(_LEVELS, 5, 3, 2)
+        T = np.empty((CHAIN_LEVELS, 5, 4, 4))
         T[0] = A[0]
-        for lvl in range(1, _LEVELS):
+        for lvl in range(1, CHAIN_LEVELS):
             np.matmul(T[lvl - 1], A[lvl], out=T[lvl])
-        origins = T[:, :, :3, 3].transpose(1, 0, 2)
-        axes = T[:, :, :3, 2].transpose(1, 0, 2)
+        return T
+
+    def chain_location(self, index: int) -> tuple[int, int] | None:
+        """(finger, chain level) whose origin in :meth:`chain_transforms` is keypoint
+        ``index``, or None for the two keypoints fixed to the palm."""
+        if index < 5 * _LEVELS:
+            return divmod(index, _LEVELS)
+        if index < 5 * (_LEVELS + 1):
+            return index - 5 * _LEVELS, _LEVELS
+        return None
+
+    def fixed_point(self, index: int) -> NDArray[np.float64]:
+        """Position [m] of a keypoint fixed to the palm (``chain_location`` is None)."""
+        return self._fixed_points[index - 5 * (_LEVELS + 1)].copy()
+
+    def joint_column(self, finger: int, level: int) -> int | None:
+        """Joint index (into the 22) at ``level`` of ``finger``'s chain; None when padded."""
+        j = int(self._jidx[finger, level])
+        return None if j == _DUMMY else j
+
+    def compute_fk(self, q: NDArray[np.float64]) -> HandFK:
+        """Keypoint positions [m], joint origins and axes (palm frame) at joints ``q`` [rad]."""
+        T = self.chain_transforms(q)
+        origins = T[:_LEVELS, :, :3, 3].transpose(1, 0, 2)
+        axes = T[:_LEVELS, :, :3, 2].transpose(1, 0, 2)
         points = self._points_buf.copy()
         points[:25] = origins.reshape(25, 3)
-        points[25:30] = T[-1, :, :3, 3] + (T[-1, :, :3, :3] @ self._tip_off)[..., 0]
+        points[25:30] = T[_LEVELS, :, :3, 3]
         return HandFK(points, origins, axes)
 
     def compute_jacobians(self, fk: HandFK, rows: NDArray[np.intp]) -> NDArray[np.float64]:

@@ -24,8 +24,10 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import lapack
 
 from dexteleop.collector.retarget.hand_kinematics import HandKinematics
+from dexteleop.collector.retarget.keypoint_vectors import KeypointVectors
 from dexteleop.collector.tracking.hand_joints import NUM_OPENXR_JOINTS, openxr_joint_index
 from dexteleop.configs.retarget_presets import (
     DEFAULT_RETARGET_PRESET,
@@ -45,6 +47,9 @@ DEFAULT_HAND_SCALE = 1.2
 _DAMPING = 1e-10
 # A joint within this distance of a limit [rad] counts as at the limit (projected Newton).
 _ACTIVE_EPS = 1e-9
+# LAPACK Cholesky factor-and-solve in one call: the Gauss-Newton matrix is positive definite,
+# and at n = 22 Python call overhead dominates (np.linalg.solve costs several times more).
+_dposv = lapack.dposv
 
 
 class RetargetTargets(NamedTuple):
@@ -77,6 +82,17 @@ class CostEvaluation(NamedTuple):
     gradient: NDArray[np.float64]
     hessian: NDArray[np.float64]
     errors: NDArray[np.float64]
+
+
+class _Residuals(NamedTuple):
+    """Cost and what its derivatives need at one q (the cheap half of ``compute_cost``)."""
+
+    cost: float
+    chain: NDArray[np.float64]  # HandKinematics.chain_transforms(q)
+    errors: NDArray[np.float64]  # (K, 3) v_k(q) - v_ref_k [m]
+    norms: NDArray[np.float64]  # (K,) ||errors|| [m]
+    inside: NDArray[np.bool_]  # (K,) norm within the Huber delta
+    dq: NDArray[np.float64]  # (22,) q - q_last [rad]
 
 
 class SolveResult(NamedTuple):
@@ -155,11 +171,7 @@ class HandRetargeter:
         r_task = [kp(v.robot_task) for v in vecs]
         self._r_origin = np.array(r_origin)
         self._r_task = np.array(r_task)
-        # Jacobians are evaluated once per distinct keypoint, then differenced per vector.
-        self._rows, inverse = np.unique(np.array(r_origin + r_task), return_inverse=True)
-        self._diff = np.zeros((len(vecs), len(self._rows)))
-        self._diff[np.arange(len(vecs)), inverse[len(vecs) :]] += 1.0
-        self._diff[np.arange(len(vecs)), inverse[: len(vecs)]] -= 1.0
+        self._vectors = KeypointVectors(self.kinematics, r_origin, r_task)
         self._w_normal = np.array([v.weight for v in vecs])
         self._project = np.array([v.project for v in vecs])
         self._contact = np.array([v.contact_distance for v in vecs])
@@ -192,7 +204,7 @@ class HandRetargeter:
         and keeps its previous state in between.
         """
         p = self.preset
-        length = np.linalg.norm(human, axis=1)
+        length = np.sqrt(np.add.reduce(human * human, axis=1))  # np.linalg.norm's formula
         engaged = self._project & np.where(projected, length <= p.d_escape, length < p.d_project)
         unit = human / np.maximum(length, 1e-12)[:, None]
         reference = np.where(engaged[:, None], self._contact[:, None] * unit, human)
@@ -206,29 +218,43 @@ class HandRetargeter:
         q_last: NDArray[np.float64],
     ) -> CostEvaluation:
         """Objective of eq. 4 at ``q``, its exact gradient and a Gauss-Newton Hessian."""
+        res = self._residuals(q, targets, q_last)
+        gradient, hessian = self._derivatives(res, targets)
+        return CostEvaluation(res.cost, gradient, hessian, res.norms)
+
+    def _residuals(
+        self, q: NDArray[np.float64], targets: RetargetTargets, q_last: NDArray[np.float64]
+    ) -> _Residuals:
+        # The cost alone: enough for a line-search trial, which is often rejected.
         p = self.preset
-        K = self.num_vectors
         delta = p.huber_delta
-        kin = self.kinematics
-        fk = kin.compute_fk(q)
-        # Vectors and their Jacobians as one difference matrix over the distinct keypoints.
-        e = self._diff @ fk.points[self._rows] - targets.reference
+        T = self.kinematics.chain_transforms(q)
+        e = self._vectors.vectors(T) - targets.reference
         r2 = np.einsum("ki,ki->k", e, e)
         r = np.sqrt(r2)
         inside = r <= delta
         huber = np.where(inside, 0.5 * r2, delta * (r - 0.5 * delta))
         dq = q - q_last
-        cost = float(targets.weights @ huber) / K + p.reg_lambda * float(dq @ dq)
+        cost = float(targets.weights @ huber) / self.num_vectors + p.reg_lambda * float(dq @ dq)
+        return _Residuals(cost, T, e, r, inside, dq)
+
+    def _derivatives(
+        self, res: _Residuals, targets: RetargetTargets
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        # Gradient and Gauss-Newton Hessian at an accepted point.
+        p = self.preset
+        delta = p.huber_delta
+        r = res.norms
         # dH/de = rho * e with rho = 1 inside delta and delta / r outside; weights sqrt(w rho / K).
-        sw = np.sqrt(targets.weights * np.where(inside, 1.0, delta / np.maximum(r, 1e-300)) / K)
-        J = kin.compute_jacobians(fk, self._rows)
-        A = (self._diff @ J.reshape(len(self._rows), -1)).reshape(3 * K, NUM_HAND_JOINTS)
+        rho = np.where(res.inside, 1.0, delta / np.maximum(r, 1e-300))
+        sw = np.sqrt(targets.weights * rho / self.num_vectors)
         sw3 = np.repeat(sw, 3)
-        A *= sw3[:, None]
-        gradient = A.T @ (sw3 * e.ravel()) + 2.0 * p.reg_lambda * dq
-        hessian = A.T @ A
+        At = self._vectors.jacobian_transposed(res.chain)  # (22, 3K)
+        At *= sw3
+        gradient = At @ (sw3 * res.errors.ravel()) + 2.0 * p.reg_lambda * res.dq
+        hessian = At @ At.T
         hessian.flat[:: NUM_HAND_JOINTS + 1] += 2.0 * p.reg_lambda + _DAMPING
-        return CostEvaluation(cost, gradient, hessian, r)
+        return gradient, hessian
 
     def solve(
         self,
@@ -254,39 +280,40 @@ class HandRetargeter:
         # the projected arc clip(q + alpha * step). Converges to a KKT point of the box problem.
         p = self.preset
         lo, hi = self.lower, self.upper
-        ev = self.compute_cost(q, targets, q_last)
-        if not np.isfinite(ev.cost):
-            raise SolverError(f"retarget cost is {ev.cost} at the start; expected a finite value")
+        res = self._residuals(q, targets, q_last)
+        if not np.isfinite(res.cost):
+            raise SolverError(f"retarget cost is {res.cost} at the start; expected a finite value")
         for it in range(1, p.max_iter + 1):
-            g = ev.gradient
+            # Derivatives only at accepted points: rejected line-search trials need the cost.
+            g, hessian = self._derivatives(res, targets)
             held = ((q <= lo + _ACTIVE_EPS) & (g > 0.0)) | ((q >= hi - _ACTIVE_EPS) & (g < 0.0))
             step = np.zeros(NUM_HAND_JOINTS)
             if held.any():
-                free = ~held
-                step[free] = np.linalg.solve(ev.hessian[np.ix_(free, free)], -g[free])
+                free = np.flatnonzero(~held)
+                step[free] = _spd_solve(hessian.take(free, 0).take(free, 1), -g[free])
             else:
-                step = np.linalg.solve(ev.hessian, -g)
+                step = _spd_solve(hessian, -g)
             alpha = 1.0
             for _ in range(10):
                 q_new = np.clip(q + alpha * step, lo, hi)
                 moved = q_new - q
                 if np.max(np.abs(moved)) < p.tol:
-                    return SolveResult(q, ev.cost, it, True)
-                ev_new = self.compute_cost(q_new, targets, q_last)
-                if ev_new.cost <= ev.cost + 1e-4 * float(g @ moved):
+                    return SolveResult(q, res.cost, it, True)
+                res_new = self._residuals(q_new, targets, q_last)
+                if res_new.cost <= res.cost + 1e-4 * float(g @ moved):
                     break
                 alpha *= 0.5
             else:
                 # No decrease along a descent direction: stationary to rounding.
-                return SolveResult(q, ev.cost, it, True)
-            decrease = ev.cost - ev_new.cost
-            q, ev = q_new, ev_new
-            if not np.isfinite(ev.cost):
-                raise SolverError(f"retarget cost became {ev.cost}; expected a finite value")
+                return SolveResult(q, res.cost, it, True)
+            decrease = res.cost - res_new.cost
+            q, res = q_new, res_new
+            if not np.isfinite(res.cost):
+                raise SolverError(f"retarget cost became {res.cost}; expected a finite value")
             # Relative decrease below ftol: only flat (redundant) directions are left.
-            if decrease <= p.ftol * ev.cost:
-                return SolveResult(q, ev.cost, it, True)
-        return SolveResult(q, ev.cost, p.max_iter, False)
+            if decrease <= p.ftol * res.cost:
+                return SolveResult(q, res.cost, it, True)
+        return SolveResult(q, res.cost, p.max_iter, False)
 
     def _solve_slsqp(
         self, q: NDArray[np.float64], targets: RetargetTargets, q_last: NDArray[np.float64]
@@ -356,3 +383,14 @@ class HandRetargeter:
             True,
             targets.projected,
         )
+
+
+def _spd_solve(H: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``H^-1 b`` for a symmetric positive definite ``H`` (Cholesky; LU if that fails)."""
+    # H is symmetric, so its transpose is the same matrix in the Fortran order LAPACK wants;
+    # H itself stays intact for the fallback.
+    _, x, info = _dposv(H.T, b, lower=0, overwrite_a=0, overwrite_b=0)
+    if info != 0:
+        # Positive definite only to rounding (lambda = 0, redundant fingers): fall back to LU.
+        return np.linalg.solve(H, b)
+    return x

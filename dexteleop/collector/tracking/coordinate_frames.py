@@ -22,6 +22,7 @@ the robot world, i.e. just above the table in front of the arms.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -68,44 +69,75 @@ class OperatorToRobotConfig:
 
 def transform_pose(T_b_a: NDArray, pose: Pose) -> Pose:
     """Express ``pose`` (given in frame a) in frame b."""
-    q = matrix_to_quat(T_b_a[:3, :3])
-    return Pose(T_b_a[:3, :3] @ pose.position + T_b_a[:3, 3], quat_multiply(q, pose.quat_wxyz))
+    return _transform_pose(T_b_a[:3, :3], T_b_a[:3, 3], matrix_to_quat(T_b_a[:3, :3]), pose)
 
 
 def transform_hand(T_b_a: NDArray, hand: HandFrame) -> HandFrame:
     """Express every joint of ``hand`` (given in frame a) in frame b."""
-    if not hand.tracked:
-        return hand
-    R, t = T_b_a[:3, :3], T_b_a[:3, 3]
-    q = matrix_to_quat(R)
-    return HandFrame(
-        hand.side,
-        hand.tracked,
-        hand.joint_positions @ R.T + t,
-        quat_multiply(np.broadcast_to(q, hand.joint_quats_wxyz.shape), hand.joint_quats_wxyz),
-        hand.joint_valid.copy(),
-        hand.joint_radii.copy(),
-    )
+    return _transform_hand(T_b_a[:3, :3], T_b_a[:3, 3], matrix_to_quat(T_b_a[:3, :3]), hand)
 
 
 def xr_to_world(frame: TrackingFrame, config: OperatorToRobotConfig) -> TrackingFrame:
     """Convert a headset-frame :class:`TrackingFrame` to the robot world."""
     if frame.frame_id != "xr":
         raise TrackingError(f"frame is in {frame.frame_id!r}; xr_to_world expects 'xr'")
-    return _transform_frame(frame, config.T_world_xr(), "world")
+    return _transform_frame(frame, *_rigid_parts(config, inverse=False), "world")
 
 
 def world_to_xr(frame: TrackingFrame, config: OperatorToRobotConfig) -> TrackingFrame:
     """Convert a robot-world :class:`TrackingFrame` to the headset frame."""
     if frame.frame_id != "world":
         raise TrackingError(f"frame is in {frame.frame_id!r}; world_to_xr expects 'world'")
-    return _transform_frame(frame, np.linalg.inv(config.T_world_xr()), "xr")
+    return _transform_frame(frame, *_rigid_parts(config, inverse=True), "xr")
 
 
-def _transform_frame(frame: TrackingFrame, T: NDArray, frame_id: str) -> TrackingFrame:
+_RigidParts = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+
+
+def _rigid_parts(config: OperatorToRobotConfig, inverse: bool) -> _RigidParts:
+    # R, t and the quaternion of T_world_xr (or its inverse) are fixed per config: computed
+    # once instead of per frame (matrix_to_quat is a Python loop).
+    try:
+        return _cached_rigid_parts(config, inverse)
+    except TypeError:  # unhashable fields (e.g. a list translation): no caching
+        return _cached_rigid_parts.__wrapped__(config, inverse)
+
+
+@lru_cache(maxsize=16)
+def _cached_rigid_parts(config: OperatorToRobotConfig, inverse: bool) -> _RigidParts:
+    # Read-only arrays: the cached ones are shared by every frame.
+    T = config.T_world_xr()
+    if inverse:
+        T = np.linalg.inv(T)
+    parts = (T[:3, :3].copy(), T[:3, 3].copy(), matrix_to_quat(T[:3, :3]))
+    for a in parts:
+        a.flags.writeable = False
+    return parts
+
+
+def _transform_pose(R: NDArray, t: NDArray, q: NDArray, pose: Pose) -> Pose:
+    return Pose(R @ pose.position + t, quat_multiply(q, pose.quat_wxyz))
+
+
+def _transform_hand(R: NDArray, t: NDArray, q: NDArray, hand: HandFrame) -> HandFrame:
+    if not hand.tracked:
+        return hand
+    return HandFrame(
+        hand.side,
+        hand.tracked,
+        hand.joint_positions @ R.T + t,
+        quat_multiply(q, hand.joint_quats_wxyz),  # broadcasts q over the 26 joints
+        hand.joint_valid.copy(),
+        hand.joint_radii.copy(),
+    )
+
+
+def _transform_frame(
+    frame: TrackingFrame, R: NDArray, t: NDArray, q: NDArray, frame_id: str
+) -> TrackingFrame:
     return frame.replace(
-        head=transform_pose(T, frame.head),
-        left=transform_hand(T, frame.left),
-        right=transform_hand(T, frame.right),
+        head=_transform_pose(R, t, q, frame.head),
+        left=_transform_hand(R, t, q, frame.left),
+        right=_transform_hand(R, t, q, frame.right),
         frame_id=frame_id,
     )
