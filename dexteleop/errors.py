@@ -23,6 +23,10 @@ class TrackingError(DexTeleopError):
     """Hand-tracking input is malformed or inconsistent."""
 
 
+class ResidualInputError(DexTeleopError, ValueError):
+    """Tactile-residual inputs (joints, forces, points, Jacobians): wrong shape or not finite."""
+
+
 class SolverError(DexTeleopError):
     """A numerical solver failed to return a usable solution."""
 

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dexteleop.configs.residual import ResidualConfig
-from dexteleop.errors import ConfigError, DexTeleopError
+from dexteleop.errors import ConfigError, ResidualInputError
 from dexteleop.robots.models.bimanual_constants import FINGERTIPS, JOINT_NAMES, NUM_FINGERTIPS
 
 ContactGroups = tuple[tuple[int, ...], ...]
@@ -25,9 +25,6 @@ CONTACT_GROUP_PRESETS: dict[str, ContactGroups] = {
     "joint": (tuple(range(10)),),
 }
 
-
-class ResidualInputError(DexTeleopError, ValueError):
-    """Arrays given to the tactile residual have the wrong shape or non-finite joints."""
 
 
 class ContactEstimate(NamedTuple):
