@@ -1,7 +1,8 @@
 """Episode control requests from the keyboard, headset gestures and timers (pure state).
 
 Keyboard (as ``lerobot-record``): right arrow / ``n`` ends the episode (saved), left arrow
-/ ``r`` ends it and re-records it, Esc / ``q`` saves it and stops recording. Headset
+/ ``r`` ends it and re-records it, Esc / ``q`` saves it and stops recording; ``e`` engages or
+disengages the teleoperator (``--teleop.engage=key``). Headset
 gestures arrive as ``TeleopStep.events``: ``stop`` ends the episode (saved), ``rerecord``
 re-records it, ``start`` ends the reset period early.
 """
@@ -22,6 +23,7 @@ _KEYS = {
     "r": "rerecord",
     "esc": "quit",
     "q": "quit",
+    "e": "engage",
 }
 _GESTURES = {"stop": "next", "rerecord": "rerecord", "start": "start"}
 
@@ -34,14 +36,19 @@ class EpisodeControl:
         self.end_phase = False
         self.rerecord = False
         self.quit = False
+        self._engage_toggles = 0
         self.log: list[tuple[str, str]] = []  # (request, origin) for the MCAP / tests
 
     def request(self, what: str, origin: str) -> None:
-        """``what`` is ``next``, ``rerecord``, ``quit`` or ``start``."""
+        """``what`` is ``next``, ``rerecord``, ``quit``, ``start`` or ``engage`` (a toggle)."""
         with self._lock:
-            if what not in ("next", "rerecord", "quit", "start"):
+            if what not in ("next", "rerecord", "quit", "start", "engage"):
                 raise ValueError(f"unknown request {what!r}")
             self.log.append((what, origin))
+            if what == "engage":
+                # Engaging does not end the phase: the operator takes over mid-episode.
+                self._engage_toggles += 1
+                return
             self.end_phase = True
             if what == "rerecord":
                 self.rerecord = True
@@ -59,6 +66,12 @@ class EpisodeControl:
             if what is not None:
                 self.request(what, "gesture")
 
+    def pop_engage_toggle(self) -> bool:
+        """Whether an odd number of engage toggles arrived since the last call."""
+        with self._lock:
+            odd, self._engage_toggles = self._engage_toggles % 2 == 1, 0
+        return odd
+
     def new_phase(self) -> None:
         """Clear per-phase flags (``quit`` stays set)."""
         with self._lock:
@@ -74,5 +87,5 @@ def start_keyboard(control: EpisodeControl) -> Any:
     from lerobot.utils.keyboard_input import create_key_listener
 
     return create_key_listener(
-        control.on_key, controls_help="right/n next, left/r re-record, esc/q stop"
+        control.on_key, controls_help="right/n next, left/r re-record, esc/q stop, e engage"
     )

@@ -224,6 +224,11 @@ class RecordLoop:
 
     def tick(self, record: bool) -> tuple[TeleopStep | None, dict[str, Any]]:
         """One control tick; returns the teleop step and the observation."""
+        if self.control.pop_engage_toggle() and hasattr(self.teleop, "engaged"):
+            if self.teleop.engaged:
+                self.teleop.disengage()
+            else:
+                self.teleop.engage()
         obs = self.robot.get_observation()
         self.teleop.send_feedback(obs)
         action = self.teleop.get_action()

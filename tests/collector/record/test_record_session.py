@@ -110,6 +110,39 @@ def test_keyboard_and_gesture_mapping():
     assert c.quit and not c.end_phase
 
 
+def test_engage_key_toggles_the_teleop_without_ending_the_episode():
+    from dexteleop.collector import DexTeleopQuest, DexTeleopQuestConfig
+    from dexteleop.collector.record.record_loop import RecordLoop
+    from dexteleop.robots import DexTeleopBimanual
+
+    c = EpisodeControl()
+    c.on_key("e")
+    assert not c.end_phase and c.pop_engage_toggle() and not c.pop_engage_toggle()
+    c.on_key("e")
+    c.on_key("e")
+    assert not c.pop_engage_toggle()  # pressed twice: back where it was
+    teleop = DexTeleopQuest(DexTeleopQuestConfig(engage="key"))
+    with DexTeleopBimanual(DexTeleopBimanualConfig(cameras={}, task="ball_assembly")) as robot:
+        teleop.connect()
+        loop = RecordLoop(
+            robot,
+            teleop,
+            None,
+            fps=30,
+            num_episodes=1,
+            episode_time_s=1.0,
+            reset_time_s=0.0,
+            task="x",
+            control=c,
+        )
+        loop.tick(record=False)
+        assert not teleop.last_step.engaged
+        c.on_key("e")
+        loop.tick(record=False)
+        assert teleop.last_step.engaged and not c.end_phase
+        teleop.disconnect()
+
+
 def test_status_line_text():
     out = io.StringIO()
     line = StatusLine(out, log_every_s=0.0)
