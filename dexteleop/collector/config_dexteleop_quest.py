@@ -62,8 +62,9 @@ class DexTeleopQuestConfig(TeleoperatorConfig):
         mcap_speed: replay speed (1 = recorded speed).
         retarget_preset: hand retargeting vector set (``configs/retarget_presets.py``).
         residual: tactile residual parameters (``--teleop.residual.method=dexteleop``...).
-        engage: ``auto`` (follow at once; scripted and mcap), ``gesture`` (the headset
-            start gesture) or ``key`` (the record loop's engage key).
+        engage: ``auto`` (follow at once), ``gesture`` (the headset start gesture) or ``key``
+            (the record loop's ``e`` key); unset means ``gesture`` for the live headset, so a
+            robot never follows before the operator asks, and ``auto`` otherwise.
         ramp_time_s: time to blend from the measured pose to the tracked command on
             engaging and when tracking returns [s].
         max_frame_age_s: live frames older than this are dropped as stale [s].
@@ -79,7 +80,7 @@ class DexTeleopQuestConfig(TeleoperatorConfig):
     mcap_speed: float = 1.0
     retarget_preset: str = "dexpilot_pip"
     residual: ResidualConfig = field(default_factory=ResidualConfig)
-    engage: str = "auto"
+    engage: str | None = None
     ramp_time_s: float = 1.0
     max_frame_age_s: float = 0.1
     operator_translation: tuple[float, float, float] = (-0.2, 0.0, -0.25)
@@ -88,6 +89,8 @@ class DexTeleopQuestConfig(TeleoperatorConfig):
     def __post_init__(self) -> None:
         if self.source not in SOURCES:
             raise ConfigError(f"teleop.source={self.source!r}; expected one of {SOURCES}")
+        if self.engage is None:
+            self.engage = "gesture" if self.source == "quest" else "auto"
         if self.engage not in ENGAGE_MODES:
             raise ConfigError(f"teleop.engage={self.engage!r}; expected one of {ENGAGE_MODES}")
         if self.source == "mcap" and self.mcap_path is None:

@@ -142,3 +142,9 @@ def test_next_episode_restarts_the_scripted_operator_with_a_new_seed() -> None:
         first, second, again = episode(teleop, 0), episode(teleop, 1), episode(teleop, 0)
     np.testing.assert_allclose(again, first)  # same seed, same stream
     assert np.abs(second - first).max() > 1e-4  # episode 1 draws another seed
+
+
+def test_live_headset_waits_for_the_engage_gesture_by_default() -> None:
+    assert DexTeleopQuestConfig(source="quest").engage == "gesture"
+    assert DexTeleopQuestConfig(source="scripted").engage == "auto"
+    assert DexTeleopQuestConfig(source="quest", engage="key").engage == "key"
