@@ -14,10 +14,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from dexteleop.collector.retarget.arm_ik import ArmIK
 from dexteleop.errors import SolverError
 from dexteleop.robots.models.bimanual_constants import ARM_SLICES, PALM_SITES, joint_index
 from dexteleop.robots.models.robot_kinematics import RobotKinematics
 from dexteleop.robots.models.sharpa_wave_constants import FINGERS
+from dexteleop.spatial import make_transform
 
 
 @dataclass(frozen=True)
@@ -71,14 +73,11 @@ def solve_palm_ik(
     side: str,
     position: NDArray[np.float64],
     rotation: NDArray[np.float64],
-    iterations: int = 100,
-    damping: float = 1e-3,
-    tol: float = 1e-4,
 ) -> NDArray[np.float64]:
     """Arm joints placing the ``<side>_palm`` site at a world pose; other joints kept.
 
-    Damped least squares on the 6 arm joints: ``dq = J^T (J J^T + damping I)^-1 e`` with
-    ``e`` the position error [m] and the rotation error (axis-angle, rad).
+    Uses the teleoperator's analytic UR IK (closest branch to ``q``), targeting the palm
+    body through the fixed palm-site offset.
 
     Raises:
         SolverError: the pose is not reached within 1 mm / 0.01 rad (out of reach).
@@ -86,34 +85,20 @@ def solve_palm_ik(
     arm = ARM_SLICES[side]  # type: ignore[index]
     site = PALM_SITES[side]  # type: ignore[index]
     q = np.array(q, dtype=float)
-    lower, upper = kinematics.lower[arm], kinematics.upper[arm]
-    err = np.full(6, np.inf)
-    for _ in range(iterations):
-        T = kinematics.frame_pose(q, site)
-        err[:3] = np.asarray(position) - T[:3, 3]
-        err[3:] = _rotation_error(np.asarray(rotation) @ T[:3, :3].T)
-        if np.linalg.norm(err) < tol:
-            break
-        J = kinematics.frame_jacobian(q, site)[:, arm]
-        dq = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(6), err)
-        q[arm] = np.clip(q[arm] + dq, lower, upper)
-    if np.linalg.norm(err[:3]) > 1e-3 or np.linalg.norm(err[3:]) > 1e-2:
+    # The palm site is rigid on the palm body: T_body_site is the same at every q.
+    T_body_site = np.linalg.inv(kinematics.frame_pose(q, f"{side}_hand_C_MC")) @ (
+        kinematics.frame_pose(q, site)
+    )
+    T_world_site = make_transform(rotation, position)
+    result = ArmIK(side).solve(T_world_site @ np.linalg.inv(T_body_site), q[arm])  # type: ignore[arg-type]
+    if not result.reachable or result.position_error > 1e-3 or result.rotation_error > 1e-2:
         raise SolverError(
             f"palm IK for {side} did not reach {np.round(position, 3).tolist()}: residual "
-            f"{np.linalg.norm(err[:3]) * 1e3:.1f} mm, {np.linalg.norm(err[3:]):.3f} rad; expected "
+            f"{result.position_error * 1e3:.1f} mm, {result.rotation_error:.3f} rad; expected "
             "a reachable pose"
         )
+    q[arm] = result.q
     return q
-
-
-def _rotation_error(R: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Axis-angle vector of a rotation matrix [rad] (small-angle safe)."""
-    cos = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
-    angle = float(np.arccos(cos))
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if angle < 1e-6:
-        return 0.5 * v
-    return angle / (2.0 * np.sin(angle)) * v
 
 
 def interpolate(
