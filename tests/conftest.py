@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -27,3 +30,30 @@ def assets_dir() -> Path:
     if not (ASSETS_DIR / "sharpa_wave").is_dir():
         pytest.skip(f"vendor assets not found at {ASSETS_DIR} (set DEXTELEOP_ASSETS_DIR)")
     return ASSETS_DIR
+
+
+@pytest.fixture
+def run_lerobot_cli():
+    """Run a stock LeRobot command-line tool offline (no stdin); skips if it is not installed.
+
+    Returns ``run(name, args, timeout=300) -> subprocess.CompletedProcess`` (text output).
+    """
+
+    def run(name: str, args: list[str], timeout: float = 300) -> subprocess.CompletedProcess:
+        exe = Path(sys.executable).with_name(name)
+        if not exe.exists():
+            found = shutil.which(name)
+            if found is None:
+                pytest.skip(f"{name} is not installed")
+            exe = Path(found)
+        env = {**os.environ, "HF_HUB_OFFLINE": "1", "MUJOCO_GL": "egl"}
+        return subprocess.run(
+            [str(exe), *args],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            stdin=subprocess.DEVNULL,
+        )
+
+    return run

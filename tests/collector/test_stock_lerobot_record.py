@@ -7,10 +7,6 @@ contact there (``q_final = q_tele`` within limits); the dataset still loads with
 
 from __future__ import annotations
 
-import os
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,13 +16,9 @@ from lerobot.datasets.lerobot_dataset import LeRobotDataset
 from dexteleop.robots.models.bimanual_constants import JOINT_NAMES
 
 
-def test_stock_lerobot_record_with_discovered_plugins(tmp_path: Path) -> None:
-    exe = Path(sys.executable).with_name("lerobot-record")
-    if not exe.exists():
-        exe = Path(shutil.which("lerobot-record") or "lerobot-record")
+def test_stock_lerobot_record_with_discovered_plugins(tmp_path: Path, run_lerobot_cli) -> None:
     root = tmp_path / "stock"
-    cmd = [
-        str(exe),
+    args = [
         "--robot.type=dexteleop_bimanual",
         "--robot.discover_packages_path=dexteleop",
         "--robot.cameras={head: {width: 64, height: 48, fps: 30}}",
@@ -43,10 +35,7 @@ def test_stock_lerobot_record_with_discovered_plugins(tmp_path: Path) -> None:
         "--dataset.fps=30",
         "--display_data=false",
     ]
-    env = {**os.environ, "HF_HUB_OFFLINE": "1", "MUJOCO_GL": "egl"}
-    proc = subprocess.run(
-        cmd, env=env, capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL
-    )
+    proc = run_lerobot_cli("lerobot-record", args)
     assert proc.returncode == 0, proc.stderr[-3000:]
     ds = LeRobotDataset("local/stock", root=root)
     assert ds.meta.robot_type == "dexteleop_bimanual"
@@ -63,10 +52,8 @@ def test_stock_lerobot_record_with_discovered_plugins(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("flag", ["--teleop.source=glove"])
-def test_stock_cli_reports_bad_teleop_config(flag: str, tmp_path: Path) -> None:
-    exe = Path(sys.executable).with_name("lerobot-record")
-    cmd = [
-        str(exe),
+def test_stock_cli_reports_bad_teleop_config(flag: str, tmp_path: Path, run_lerobot_cli) -> None:
+    args = [
         "--robot.type=dexteleop_bimanual",
         "--robot.discover_packages_path=dexteleop",
         "--robot.cameras={}",
@@ -78,10 +65,7 @@ def test_stock_cli_reports_bad_teleop_config(flag: str, tmp_path: Path) -> None:
         "--dataset.single_task=x",
         "--dataset.push_to_hub=false",
     ]
-    env = {**os.environ, "HF_HUB_OFFLINE": "1"}
-    proc = subprocess.run(
-        cmd, env=env, capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL
-    )
+    proc = run_lerobot_cli("lerobot-record", args, timeout=120)
     # Draccus reports the failing config class (it hides our ConfigError's text).
     assert proc.returncode != 0
     assert "DexTeleopQuestConfig" in proc.stderr + proc.stdout

@@ -3,9 +3,6 @@ the same start, reproduce the recorded joint trajectory; stock ``lerobot-replay`
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -51,10 +48,8 @@ def test_replayed_actions_reproduce_the_recorded_states(recorded: Path) -> None:
     assert np.abs(states - states[0]).max() > 0.1  # the robot really moved
 
 
-def test_stock_lerobot_replay_runs_the_episode(recorded: Path) -> None:
-    exe = Path(sys.executable).with_name("lerobot-replay")
-    cmd = [
-        str(exe),
+def test_stock_lerobot_replay_runs_the_episode(recorded: Path, run_lerobot_cli) -> None:
+    args = [
         "--robot.type=dexteleop_bimanual",
         "--robot.discover_packages_path=dexteleop",
         "--robot.cameras={}",
@@ -64,9 +59,6 @@ def test_stock_lerobot_replay_runs_the_episode(recorded: Path) -> None:
         "--dataset.episode=0",
         "--play_sounds=false",
     ]
-    env = {**os.environ, "HF_HUB_OFFLINE": "1"}
-    proc = subprocess.run(
-        cmd, env=env, capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL
-    )
+    proc = run_lerobot_cli("lerobot-replay", args)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "Replaying episode" in proc.stderr + proc.stdout
