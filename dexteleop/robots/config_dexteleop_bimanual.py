@@ -8,7 +8,9 @@ from pathlib import Path
 from lerobot.robots.config import RobotConfig
 
 from dexteleop.errors import ConfigError
+from dexteleop.robots.drivers.real_backend_config import RealBackendConfig
 from dexteleop.robots.models.bimanual_constants import CAMERA_NAMES
+from dexteleop.robots.safety.safety_config import SafetyConfig
 
 BACKENDS = ("sim", "real")
 HAND_MODELS = ("builtin", "vendor")
@@ -63,6 +65,10 @@ class DexTeleopBimanualConfig(RobotConfig):
         physics_timestep: MuJoCo step [s].
         realtime: sleep so that simulated time tracks wall time (off: as fast as possible;
             the record loop paces ticks itself).
+        safety: workspace, arm-arm distance and fingertip-force checks of every command.
+        dry_run: run the whole pipeline but log the hardware commands (to the episode
+            MCAP) instead of sending them; the arms and hands are only read.
+        real: the hardware of ``backend=real`` (arm hosts, hand SDK, cameras, start-up).
     """
 
     backend: str = "sim"
@@ -75,6 +81,9 @@ class DexTeleopBimanualConfig(RobotConfig):
     assets_dir: Path | None = None
     physics_timestep: float = 0.002
     realtime: bool = False
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+    dry_run: bool = False
+    real: RealBackendConfig = field(default_factory=RealBackendConfig)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -104,3 +113,36 @@ class DexTeleopBimanualConfig(RobotConfig):
                 raise ConfigError(
                     f"camera {name!r} has size {cam.width}x{cam.height}; expected > 0"
                 )
+        self.safety.validate()
+        if self.backend == "real":
+            self._validate_real()
+
+    def _validate_real(self) -> None:
+        real = self.real
+        for side in ("left", "right"):
+            arm = getattr(real, f"{side}_arm")
+            if not arm.host:
+                raise ConfigError(
+                    f"robot.real.{side}_arm.host is empty; expected the {side} UR controller's "
+                    "IP address (backend=real)"
+                )
+            arm.validate(f"robot.real.{side}_arm")
+        if real.left_arm.host == real.right_arm.host:
+            raise ConfigError(
+                f"robot.real.left_arm.host and right_arm.host are both {real.left_arm.host!r}; "
+                "expected two controllers"
+            )
+        if set(real.cameras) != set(self.cameras):
+            raise ConfigError(
+                f"robot.real.cameras has {sorted(real.cameras)}; expected a LeRobot camera "
+                f"config for each of robot.cameras {sorted(self.cameras)} (same names as the sim)"
+            )
+        for name, cam in real.cameras.items():
+            want = (self.cameras[name].width, self.cameras[name].height)
+            if (cam.width, cam.height) != want:
+                raise ConfigError(
+                    f"robot.real.cameras.{name} is {cam.width}x{cam.height}; expected "
+                    f"{want[0]}x{want[1]} as in robot.cameras, so that the features match the sim"
+                )
+        if not 0.0 < real.home_speed <= 1.0:
+            raise ConfigError(f"robot.real.home_speed={real.home_speed}; expected (0, 1] rad/s")

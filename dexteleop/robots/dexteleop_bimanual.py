@@ -7,13 +7,19 @@ Features (flat dotted keys, as LeRobot robots use):
   point, world frame, m; the pad centre when not in contact); one ``(H, W, 3)`` image per
   configured camera.
 - action: ``<joint>.pos`` targets [rad]. ``send_action`` enforces joint limits and a
-  per-tick slew limit and returns what was actually sent.
+  per-tick slew limit, then the safety checks (wrist workspace, arm-arm distance,
+  fingertip-force hold), and returns what was actually sent.
+
+Both backends run the same code: a :class:`DriverBackend` of two arm and two hand drivers
+(MuJoCo drivers for ``backend=sim``; UR RTDE and the Sharpa SDK for ``backend=real``).
 """
 
 from __future__ import annotations
 
 import logging
+import math
 import time
+from collections.abc import Callable
 from functools import cached_property
 from typing import Any
 
@@ -22,9 +28,10 @@ from lerobot.robots.robot import Robot
 from lerobot.utils.errors import DeviceAlreadyConnectedError, DeviceNotConnectedError
 from numpy.typing import NDArray
 
-from dexteleop.errors import ActionError, ConfigError
+from dexteleop.errors import ActionError
 from dexteleop.robots.action_limiter import ActionLimiter
 from dexteleop.robots.config_dexteleop_bimanual import DexTeleopBimanualConfig
+from dexteleop.robots.drivers.driver_backend import DriverBackend
 from dexteleop.robots.models.bimanual_constants import (
     ARM_SLICES,
     FINGERTIPS,
@@ -34,7 +41,7 @@ from dexteleop.robots.models.bimanual_constants import (
 )
 from dexteleop.robots.models.sharpa_wave_constants import HAND_JOINTS, SIDES
 from dexteleop.robots.models.ur7e_constants import JOINT_VELOCITY
-from dexteleop.robots.robot_backend import RobotBackend
+from dexteleop.robots.safety.safety_monitor import SafetyMonitor
 from dexteleop.robots.sim.sim_task import SimTask
 
 logger = logging.getLogger(__name__)
@@ -58,23 +65,47 @@ def rated_joint_velocity() -> NDArray[np.float64]:
 
 
 class DexTeleopBimanual(Robot):
-    """The bimanual UR7e + Sharpa Wave robot, simulated in MuJoCo or (later) real."""
+    """The bimanual UR7e + Sharpa Wave robot, simulated in MuJoCo or real.
+
+    Args:
+        config: robot settings.
+        task: overrides ``config.task`` with a task object (e.g. one outside the registry).
+        real_backend: builds the real backend (default
+            :func:`~dexteleop.robots.drivers.backend_factory.make_real_backend`); tests pass
+            one with the hardware boundary faked.
+        confirm: asks the operator a yes/no question at start-up (default: the terminal).
+    """
 
     config_class = DexTeleopBimanualConfig
     name = "dexteleop_bimanual"
 
-    def __init__(self, config: DexTeleopBimanualConfig, task: SimTask | None = None) -> None:
-        """``task`` overrides ``config.task`` with a task object (e.g. one outside the registry)."""
+    def __init__(
+        self,
+        config: DexTeleopBimanualConfig,
+        task: SimTask | None = None,
+        *,
+        real_backend: Callable[[DexTeleopBimanualConfig], Any] | None = None,
+        confirm: Callable[[str], bool] | None = None,
+    ) -> None:
         super().__init__(config)
         self.config = config
         self._task = task
+        self._real_backend = real_backend
+        self._confirm = confirm or _ask_terminal
         self.cameras: dict[str, Any] = dict(config.cameras)
-        # The backend while connected (the MuJoCo ``BimanualSim`` for backend="sim").
-        self.sim: RobotBackend | Any = None
+        # The MuJoCo ``BimanualSim`` while connected with backend="sim" (None on hardware).
+        self.sim: Any = None
+        # The drivers behind both backends while connected.
+        self.backend: DriverBackend | None = None
         self.limiter: ActionLimiter | None = None
+        self.safety: SafetyMonitor | None = None
         self._tactile_rng = np.random.default_rng(config.tactile.seed)
         self._last_tick_wall: float | None = None
         self._stages: Any = None  # incremental stage detector of the simulated task
+        self._last_forces: NDArray[np.float64] | None = None
+        self._fault: str | None = None
+        self._safety_log: list[dict[str, Any]] = []
+        self._home = np.zeros(NUM_JOINTS)
 
     # ----------------------------------------------------------------- features
     @cached_property
@@ -94,7 +125,7 @@ class DexTeleopBimanual(Robot):
     # --------------------------------------------------------------- connection
     @property
     def is_connected(self) -> bool:
-        return self.sim is not None
+        return self.backend is not None
 
     @property
     def is_calibrated(self) -> bool:
@@ -108,41 +139,127 @@ class DexTeleopBimanual(Robot):
         """No runtime configuration beyond the config dataclass."""
 
     def connect(self, calibrate: bool = True) -> None:
+        """Connect the backend. On hardware this is the start-up sequence: connect, check
+        robot mode and safety status, move home slowly after confirmation (the operator
+        then engages the teleoperator)."""
         if self.is_connected:
             raise DeviceAlreadyConnectedError(f"{self} is already connected")
-        if self.config.backend != "sim":
-            raise ConfigError(
-                f"robot.backend={self.config.backend!r} is not available in this release: the "
-                "real backend needs the UR RTDE and Sharpa SDK drivers; use backend='sim'"
-            )
-        from dexteleop.robots.sim.sim_factory import make_bimanual_sim
+        from dexteleop.robots.models.robot_kinematics import RobotKinematics
 
-        self.sim = make_bimanual_sim(self.config, task=self._task)
-        self.sim.reset()
-        q = self.sim.joint_positions()
-        lower, upper = self.sim.joint_limits()
-        max_step = rated_joint_velocity() * self.config.max_joint_velocity_scale / self.config.fps
-        self.limiter = ActionLimiter(lower, upper, max_step)
-        self.limiter.reset(q)
+        if self.config.backend == "sim":
+            from dexteleop.robots.drivers.backend_factory import make_sim_backend
+            from dexteleop.robots.sim.sim_factory import make_bimanual_sim
+
+            sim = make_bimanual_sim(self.config, task=self._task)
+            backend = make_sim_backend(sim, dry_run=self.config.dry_run)
+            model = sim.model
+            # The robot's own kinematics (task scenes may add non-hinge joints); the
+            # collision geometry is read from the scene, keyed by the robot's body names.
+            kin = RobotKinematics.default()
+        else:
+            from dexteleop.robots.drivers.backend_factory import make_real_backend
+
+            factory = self._real_backend or make_real_backend
+            backend, kin, model = factory(self.config)
+            sim = None
+        backend.connect()
+        try:
+            if sim is not None:
+                backend.reset()
+            else:
+                self._check_hardware(backend)
+            lower, upper = backend.joint_limits()
+            max_step = (
+                rated_joint_velocity() * self.config.max_joint_velocity_scale / self.config.fps
+            )
+            self.limiter = ActionLimiter(lower, upper, max_step)
+            self.limiter.reset(backend.joint_positions())
+            self.safety = SafetyMonitor(self.config.safety, model, kin, lower, upper)
+        except BaseException:
+            backend.close()
+            raise
+        self.sim, self.backend = sim, backend
+        self._home = np.asarray(model.key("home").qpos, dtype=float)[:NUM_JOINTS].copy()
+        self._fault = None
         self._start_stage_tracking()
         self._last_tick_wall = None
+        if sim is None and self.config.real.move_home:
+            try:
+                self.move_home()
+            except BaseException:
+                self.disconnect()
+                raise
         logger.info(
-            "%s connected (sim, %d Hz, cameras %s)", self, self.config.fps, list(self.cameras)
+            "%s connected (%s%s, %d Hz, cameras %s)",
+            self,
+            self.config.backend,
+            ", dry run" if self.config.dry_run else "",
+            self.config.fps,
+            list(self.cameras),
         )
+
+    def _check_hardware(self, backend: DriverBackend) -> None:
+        """Start-up check: both arms running with normal safety status, hands answering."""
+        fault = backend.fault()
+        if fault is not None:
+            from dexteleop.robots.drivers.ur_rtde_arm_driver import HardwareError
+
+            raise HardwareError(
+                f"robot not ready: {fault}. Power the arms on and release the brakes, clear "
+                "any protective or emergency stop on the teach pendant, put the controllers "
+                "in remote control, then connect again"
+            )
+
+    def move_home(self, speed: float | None = None) -> bool:
+        """Move slowly to the home pose through the normal (limited, safety-checked) path.
+
+        Asks for confirmation first on hardware (``robot.real.confirm_home``); returns
+        whether the robot moved. Joint speed at most ``speed`` [rad/s] (default
+        ``robot.real.home_speed``).
+        """
+        self._require_connected()
+        assert self.backend is not None and self.limiter is not None
+        speed = self.config.real.home_speed if speed is None else speed
+        q0 = self.backend.joint_positions()
+        dist = float(np.max(np.abs(self._home - q0)))
+        if dist < 1e-3:
+            return False
+        if self.sim is None and self.config.real.confirm_home:
+            question = (
+                f"Move both arms and hands to the home pose (largest joint move "
+                f"{math.degrees(dist):.0f} deg at <= {math.degrees(speed):.0f} deg/s)? "
+                "Clear the workspace first. [y/N] "
+            )
+            if not self._confirm(question):
+                logger.warning("move to home declined: the robot stays where it is")
+                return False
+        n = max(1, math.ceil(dist / (speed / self.config.fps)))
+        self.limiter.reset(q0)
+        for k in range(1, n + 1):
+            self._send(q0 + (self._home - q0) * (k / n))
+            if self.sim is None:
+                time.sleep(1.0 / self.config.fps)
+        return True
 
     def disconnect(self) -> None:
         if not self.is_connected:
             raise DeviceNotConnectedError(f"{self} is not connected")
-        self.sim.close()
+        assert self.backend is not None
+        self.backend.close()
+        self.backend = None
         self.sim = None
         self.limiter = None
+        self.safety = None
 
     def reset(self) -> None:
-        """Put the robot (and the task objects) back to the start of an episode."""
+        """Start an episode: the sim puts the robot and task objects back; on hardware
+        nothing moves (the operator resets the scene) and limits restart from the
+        measured joints."""
         self._require_connected()
-        self.sim.reset()
-        assert self.limiter is not None
-        self.limiter.reset(self.sim.joint_positions())
+        assert self.backend is not None and self.limiter is not None
+        self.backend.reset()
+        self.limiter.reset(self.backend.joint_positions())
+        self._last_forces = None
         self._start_stage_tracking()
 
     def scene_layout(self) -> dict[str, NDArray[np.float64]] | None:
@@ -152,55 +269,124 @@ class DexTeleopBimanual(Robot):
         the operator (the scripted operator plans from it), never from the simulator.
         """
         self._require_connected()
-        task = self.sim.task
+        task = self.sim.task if self.sim is not None else None
         return task.initial_keypoints() if hasattr(task, "initial_keypoints") else None
 
     # ------------------------------------------------------------------ runtime
     def get_observation(self) -> dict[str, Any]:
         self._require_connected()
-        obs: dict[str, Any] = dict(
-            zip(JOINT_KEYS, self.sim.joint_positions().tolist(), strict=True)
-        )
-        forces, points = self.read_tactile()
+        assert self.backend is not None
+        q = self.backend.joint_positions()
+        obs: dict[str, Any] = dict(zip(JOINT_KEYS, q.tolist(), strict=True))
+        forces, points = self.read_tactile(q)
         for i in range(len(FINGERTIPS)):
             obs.update(zip(FORCE_KEYS[i], forces[i].tolist(), strict=True))
             obs.update(zip(CONTACT_KEYS[i], points[i].tolist(), strict=True))
         for name in self.cameras:
-            obs[name] = self.sim.render(name)
+            obs[name] = self.backend.render(name)
         return obs
 
-    def read_tactile(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def read_tactile(
+        self, q: NDArray[np.float64] | None = None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Fingertip forces (10, 3) [N] and contact points (10, 3) [m], world frame.
 
-        Forces pass through the optional sensor model (noise, saturation).
+        Forces pass through the optional sensor model (noise, saturation). ``q``: the
+        measured joints if the caller has them (pads are posed with them on hardware).
         """
         self._require_connected()
-        forces, points, _ = self.sim.tactile()
+        assert self.backend is not None
+        forces, points, _ = self.backend.tactile(q)
         cfg = self.config.tactile
         if cfg.noise_std > 0.0:
             forces = forces + self._tactile_rng.normal(0.0, cfg.noise_std, forces.shape)
         if cfg.saturation > 0.0:
             norm = np.linalg.norm(forces, axis=1, keepdims=True)
             forces = forces * np.minimum(1.0, cfg.saturation / np.maximum(norm, 1e-12))
+        self._last_forces = forces
         return forces, points
 
     def send_action(self, action: dict[str, Any]) -> dict[str, float]:
-        """Validate, limit and apply 56 joint targets; returns the targets actually sent."""
+        """Validate, limit, safety-check and apply 56 joint targets; returns those sent.
+
+        While an arm reports a fault (protective or emergency stop, lost link, not
+        running) nothing is commanded and the previous targets are returned; when the
+        fault clears, limits restart from the measured joints.
+        """
         self._require_connected()
         q = self.action_to_array(action)
-        assert self.limiter is not None
-        sent = self.limiter.apply(q)
-        self._pace()
-        self.sim.step(sent)
+        sent = self._send(q)
         if self._stages is not None:
             self._stages.update(self.sim.task.state(self.sim.model, self.sim.data))
         return dict(zip(JOINT_KEYS, sent.tolist(), strict=True))
+
+    def _send(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Limiter, fault gate, safety checks, backend step; returns the targets sent."""
+        assert self.backend is not None and self.limiter is not None and self.safety is not None
+        fault = self.backend.fault() if self.sim is None else None
+        if fault != self._fault:
+            self._log_safety(
+                "fault" if fault is not None else "fault_cleared", "both", 0.0, fault or ""
+            )
+            if fault is None:
+                # Restart from where the arms stopped, not from the last target.
+                self.limiter.reset(self.backend.joint_positions())
+            self._fault = fault
+        if fault is not None:
+            prev = self.limiter.previous
+            return prev.copy() if prev is not None else self.backend.joint_positions()
+        prev = self.limiter.previous
+        prev = prev.copy() if prev is not None else self.backend.joint_positions()
+        limited = self.limiter.apply(q)
+        safe, events = self.safety.check(prev, limited, self._last_forces)
+        for e in events:
+            self._log_safety(e.kind, e.side, e.value, e.detail)
+        if events:
+            self.limiter.previous = safe.copy()
+        self._pace()
+        self.backend.step(safe)
+        return safe
+
+    def _log_safety(self, kind: str, side: str, value: float, detail: str) -> None:
+        if kind in ("fault", "force_hold", "workspace", "arm_distance"):
+            logger.warning("%s: %s", kind, detail)
+        else:
+            logger.info("%s: %s", kind, detail)
+        self._safety_log.append(
+            {
+                "t_monotonic": time.monotonic(),
+                "kind": kind,
+                "side": side,
+                "value": float(value),
+                "detail": detail,
+            }
+        )
+
+    def hardware_fault(self) -> str | None:
+        """The arms' current fault (protective/emergency stop, lost link...), or None.
+
+        The record loop pauses recording while this is not None and marks the episode.
+        """
+        self._require_connected()
+        assert self.backend is not None
+        return self.backend.fault() if self.sim is None else None
+
+    def drain_hardware_log(self) -> list[dict[str, Any]]:
+        """Records since the last call, for the episode MCAP: safety events and faults
+        (``kind`` force_hold, workspace, arm_distance, fault, fault_cleared) and, in a dry
+        run, the commands not sent (``kind`` command)."""
+        self._require_connected()
+        assert self.backend is not None
+        out, self._safety_log = self._safety_log, []
+        for rec in self.backend.drain_commands():
+            out.append({"kind": "command", **rec})
+        return out
 
     def episode_metadata(self) -> dict[str, Any]:
         """Simulated task facts for the episode metadata: the trial's physics, the start
         poses and the stages reached so far (ground truth for evaluation, never for control)."""
         self._require_connected()
-        task = self.sim.task
+        task = self.sim.task if self.sim is not None else None
         if task is None or not hasattr(task, "metadata"):
             return {}
         meta: dict[str, Any] = {"sim_task": task.metadata()}
@@ -254,3 +440,11 @@ class DexTeleopBimanual(Robot):
 
 
 _JOINT_KEY_SET = frozenset(JOINT_KEYS)
+
+
+def _ask_terminal(question: str) -> bool:
+    """Ask a yes/no question on the terminal; anything but y/yes is no."""
+    try:
+        return input(question).strip().lower() in ("y", "yes")
+    except EOFError:
+        return False

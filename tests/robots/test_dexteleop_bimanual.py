@@ -122,7 +122,7 @@ def test_bad_config_is_rejected() -> None:
         DexTeleopBimanualConfig(backend="mars")
     with pytest.raises(ConfigError, match="unknown camera"):
         DexTeleopBimanualConfig(cameras={"belly": SimCameraConfig()})
-    with pytest.raises(ConfigError, match="real backend"):
+    with pytest.raises(ConfigError, match=r"left_arm\.host is empty"):
         DexTeleopBimanual(_config(backend="real")).connect()
 
 

@@ -1,0 +1,164 @@
+"""Build the :class:`DriverBackend` a robot config asks for: simulated or real drivers."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from functools import partial
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dexteleop.robots.drivers.driver_backend import DriverBackend
+from dexteleop.robots.drivers.dry_run import DryRunArmDriver, DryRunHandDriver, HardwareCommandLog
+from dexteleop.robots.drivers.sharpa_hand_driver import (
+    SharpaHandDriver,
+    elastomer_frames_from_urdf,
+    elastomer_to_pad,
+    open_sdk_hand,
+    pad_frames_in_distal,
+)
+from dexteleop.robots.drivers.sim_drivers import (
+    SimArmDriver,
+    SimCommands,
+    SimHandDriver,
+    sim_pad_poses,
+)
+from dexteleop.robots.drivers.ur_rtde_arm_driver import URRtdeArmDriver, default_rtde_interfaces
+from dexteleop.robots.models.bimanual_constants import TACTILE_PAD_SITES
+from dexteleop.robots.models.robot_kinematics import RobotKinematics
+from dexteleop.robots.models.sharpa_wave_constants import SIDES
+from dexteleop.robots.sim.bimanual_sim import BimanualSim
+
+logger = logging.getLogger(__name__)
+
+
+def make_sim_backend(sim: BimanualSim, dry_run: bool = False) -> DriverBackend:
+    """The simulation behind sim drivers (dry run: commands logged, the sim holds still)."""
+    commands = SimCommands(sim)
+    log = HardwareCommandLog() if dry_run else None
+    arms: dict[Any, Any] = {s: SimArmDriver(sim, commands, s) for s in SIDES}
+    hands: dict[Any, Any] = {s: SimHandDriver(sim, commands, s) for s in SIDES}
+    if log is not None:
+        arms = {s: DryRunArmDriver(d, log) for s, d in arms.items()}
+        hands = {s: DryRunHandDriver(d, log) for s, d in hands.items()}
+
+    def reset() -> None:
+        sim.reset()
+        commands.reload()
+
+    return DriverBackend(
+        arms,
+        hands,
+        {name: partial(sim.render, name) for name in sim.camera_sizes},
+        sim.joint_limits(),
+        lambda q: sim_pad_poses(sim),
+        advance=commands.advance,
+        on_reset=reset,
+        on_close=sim.close,
+        clock=lambda: sim.time,
+        command_log=log,
+        kind="sim",
+    )
+
+
+def kinematic_pad_poses(
+    kin: RobotKinematics,
+) -> Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """Pad poses by forward kinematics at the measured joints (hardware)."""
+
+    def poses(q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        T = np.array([kin.frame_pose(q, s) for s in TACTILE_PAD_SITES])
+        return T[:, :3, :3], T[:, :3, 3]
+
+    return poses
+
+
+def make_real_backend(
+    config: Any,
+    *,
+    arm_interfaces: Callable[..., Any] = default_rtde_interfaces,
+    open_hand: Callable[..., Any] = open_sdk_hand,
+    make_cameras: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
+) -> tuple[DriverBackend, RobotKinematics, Any]:
+    """UR RTDE arms, Sharpa hands and LeRobot cameras for a ``DexTeleopBimanualConfig``.
+
+    Returns the backend, the kinematics it poses pads with, and the compiled MuJoCo
+    model of the robot (collision geometry for the safety checks). ``arm_interfaces``,
+    ``open_hand`` and ``make_cameras`` replace the hardware boundary (tests).
+    """
+    from dexteleop.robots.models.bimanual_scene import build_bimanual_spec
+
+    real = config.real
+    model = build_bimanual_spec().compile()
+    kin = RobotKinematics.from_mujoco(model)
+    period = 1.0 / config.fps
+    dry = config.dry_run
+    log = HardwareCommandLog() if dry else None
+    el_frames = vendor_elastomer_frames(config.assets_dir)
+    arms: dict[Any, Any] = {}
+    hands: dict[Any, Any] = {}
+    for s in SIDES:
+        arm = URRtdeArmDriver(
+            f"{s}_arm",
+            getattr(real, f"{s}_arm"),
+            period,
+            interfaces=arm_interfaces,
+            read_only=dry,
+        )
+        pad_tf = elastomer_to_pad(
+            pad_frames_in_distal(model, s), el_frames[s] if el_frames is not None else None
+        )
+        hand = SharpaHandDriver(
+            f"{s}_hand", s, getattr(real, f"{s}_hand"), pad_tf, open_hand=open_hand, read_only=dry
+        )
+        arms[s] = DryRunArmDriver(arm, log) if log is not None else arm
+        hands[s] = DryRunHandDriver(hand, log) if log is not None else hand
+    if make_cameras is None:
+        from lerobot.cameras.utils import make_cameras_from_configs
+
+        make_cameras = make_cameras_from_configs
+    cams = make_cameras(dict(real.cameras))
+
+    def connect_cameras() -> None:
+        for cam in cams.values():
+            if not cam.is_connected:
+                cam.connect()
+
+    def close_cameras() -> None:
+        for cam in cams.values():
+            if cam.is_connected:
+                cam.disconnect()
+
+    backend = DriverBackend(
+        arms,
+        hands,
+        {name: cam.async_read for name, cam in cams.items()},
+        (kin.lower, kin.upper),
+        kinematic_pad_poses(kin),
+        on_connect=connect_cameras,
+        on_close=close_cameras,
+        command_log=log,
+        kind="real",
+    )
+    return backend, kin, model
+
+
+def vendor_elastomer_frames(assets_dir: Any) -> dict[Any, Any] | None:
+    """Elastomer frames of both hands from the vendor URDFs, or None (logged) without them."""
+    from dexteleop.errors import ModelError
+    from dexteleop.robots.models.vendor_assets import find_assets_dir
+
+    try:
+        root = find_assets_dir(assets_dir) / "sharpa_wave"
+    except ModelError:
+        logger.warning(
+            "no vendor Sharpa files (robot.assets_dir / DEXTELEOP_ASSETS_DIR): tactile "
+            "elastomer frames are taken to be the distal-phalanx frames"
+        )
+        return None
+    return {
+        s: elastomer_frames_from_urdf(root / f"{s}_sharpa_wave" / f"{s}_sharpa_wave.urdf", s)
+        for s in SIDES
+    }

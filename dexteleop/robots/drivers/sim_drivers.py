@@ -1,0 +1,108 @@
+"""The MuJoCo simulation as two :class:`ArmDriver` and two :class:`HandDriver` objects.
+
+All four write into one :class:`SimCommands` buffer of 56 targets; the backend advances
+the physics once per control tick after every driver got its command (``advance``), so
+the simulated robot runs through exactly the code path of the real one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from dexteleop.robots.drivers.arm_driver import ArmStatus, as_arm_target
+from dexteleop.robots.drivers.hand_driver import HandTactile, as_hand_target
+from dexteleop.robots.models.bimanual_constants import ARM_SLICES, HAND_SLICES, TACTILE_PAD_SITES
+from dexteleop.robots.models.sharpa_wave_constants import SIDES, Side
+from dexteleop.robots.sim.bimanual_sim import BimanualSim
+
+
+class SimCommands:
+    """The 56 position targets the next physics step applies (canonical order)."""
+
+    def __init__(self, sim: BimanualSim) -> None:
+        self.sim = sim
+        self.q = sim.joint_targets()
+
+    def reload(self) -> None:
+        """Take the simulation's current targets (after a reset)."""
+        self.q = self.sim.joint_targets()
+
+    def advance(self) -> None:
+        """Apply the buffered targets for one control period."""
+        self.sim.step(self.q)
+
+
+class SimArmDriver:
+    """One simulated UR7e arm."""
+
+    def __init__(self, sim: BimanualSim, commands: SimCommands, side: Side) -> None:
+        self.name = f"{side}_arm"
+        self.sim = sim
+        self.commands = commands
+        self._slice = ARM_SLICES[side]
+        self._connected = False
+
+    def connect(self) -> None:
+        self._connected = True
+
+    def disconnect(self) -> None:
+        self._connected = False
+
+    def send_joint_targets(self, q: ArrayLike) -> None:
+        self.commands.q[self._slice] = as_arm_target(q)
+
+    def joint_positions(self) -> NDArray[np.float64]:
+        return self.sim.joint_positions()[self._slice]
+
+    def status(self) -> ArmStatus:
+        # The simulated controller is always running and never safety-stopped.
+        return ArmStatus(connected=self._connected, servoing=self._connected)
+
+    def stop(self) -> None:
+        """Hold where the arm is now."""
+        self.commands.q[self._slice] = self.joint_positions()
+
+
+class SimHandDriver:
+    """One simulated Sharpa Wave hand; tactile from the MuJoCo pad contact sensors."""
+
+    def __init__(self, sim: BimanualSim, commands: SimCommands, side: Side) -> None:
+        self.name = f"{side}_hand"
+        self.sim = sim
+        self.commands = commands
+        self._slice = HAND_SLICES[side]
+        k = SIDES.index(side)
+        self._tips = slice(5 * k, 5 * k + 5)
+        self._pad_ids = np.array([sim.model.site(s).id for s in TACTILE_PAD_SITES[self._tips]])
+        self._connected = False
+
+    def connect(self) -> None:
+        self._connected = True
+
+    def disconnect(self) -> None:
+        self._connected = False
+
+    def is_connected(self) -> bool:
+        return self._connected
+
+    def send_joint_targets(self, q: ArrayLike) -> None:
+        self.commands.q[self._slice] = as_hand_target(q)
+
+    def joint_positions(self) -> NDArray[np.float64]:
+        return self.sim.joint_positions()[self._slice]
+
+    def tactile(self) -> HandTactile:
+        """The simulated pads' forces and contact points in the pad frames."""
+        forces, points, found = self.sim.tactile()
+        R = self.sim.data.site_xmat[self._pad_ids].reshape(-1, 3, 3)
+        x = self.sim.data.site_xpos[self._pad_ids]
+        f_pad = np.einsum("nji,nj->ni", R, forces[self._tips])
+        p_pad = np.einsum("nji,nj->ni", R, points[self._tips] - x)
+        return HandTactile(f_pad, p_pad, found[self._tips].copy())
+
+
+def sim_pad_poses(sim: BimanualSim) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """World rotations (10, 3, 3) and positions (10, 3) of the pads, as the simulator has them."""
+    ids = np.array([sim.model.site(s).id for s in TACTILE_PAD_SITES])
+    return sim.data.site_xmat[ids].reshape(-1, 3, 3).copy(), sim.data.site_xpos[ids].copy()

@@ -1,0 +1,196 @@
+"""Command safety checks between the action limiter and the backend (sim and hardware).
+
+Given the previously sent targets, the new (already limited) targets and the measured
+fingertip forces, :meth:`SafetyMonitor.check` returns the targets that may be sent:
+
+1. **Fingertip force hold**: a fingertip of a side above ``max_fingertip_force`` holds that
+   side's arm; its hand joints may only move towards the open pose (so the operator can
+   let go), never further closed.
+2. **Wrist workspace**: a side's wrist (``<side>_flange``) leaving its box holds that
+   side's arm joints.
+3. **Arm-arm distance**: a command bringing any left capsule (arm and hand) closer than
+   ``min_distance`` to any right capsule holds both sides.
+
+A command is rejected only when it makes things worse (further outside the box, closer
+than allowed and closer than now), so a robot that starts in a violation (e.g. arms
+touching after a power cycle) can always be moved out of it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from dexteleop.robots.models.bimanual_constants import (
+    ARM_SLICES,
+    BRANCH_SLICES,
+    FLANGE_SITES,
+    HAND_SLICES,
+    NUM_FINGERTIPS,
+)
+from dexteleop.robots.models.robot_kinematics import RobotKinematics
+from dexteleop.robots.models.sharpa_wave_constants import SIDES, Side
+from dexteleop.robots.safety.capsule_distance import box_excess, capsule_distances
+from dexteleop.robots.safety.robot_capsules import CapsulePoser
+from dexteleop.robots.safety.safety_config import SafetyConfig
+
+_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class SafetyEvent:
+    """One rejected (part of a) command.
+
+    Attributes:
+        kind: ``force_hold``, ``workspace`` or ``arm_distance``.
+        side: the side held (``both`` for the arm distance).
+        value: the offending figure (N, m outside the box, or m of distance).
+        detail: readable description.
+    """
+
+    kind: str
+    side: str
+    value: float
+    detail: str
+
+
+@dataclass(frozen=True)
+class Assessment:
+    """Geometry of one joint vector: wrist excess per side [m], arm-arm distance [m]."""
+
+    wrist_excess: dict[Side, float]
+    wrist_position: dict[Side, NDArray[np.float64]]
+    min_distance: float
+    closest_pair: tuple[str, str]
+
+
+class SafetyMonitor:
+    """Workspace, arm-arm distance and fingertip-force checks of 56-joint commands.
+
+    Args:
+        config: limits.
+        model: the compiled MuJoCo robot model (collision geometry).
+        kin: kinematics of that model.
+        lower, upper: joint limits (56,) [rad] (the hand's open pose is clipped to them).
+    """
+
+    def __init__(
+        self,
+        config: SafetyConfig,
+        model: mujoco.MjModel,
+        kin: RobotKinematics,
+        lower: ArrayLike,
+        upper: ArrayLike,
+    ) -> None:
+        config.validate()
+        self.config = config
+        self.poser = CapsulePoser(model, kin)
+        self._flange_frames = [kin.model.getFrameId(FLANGE_SITES[s]) for s in SIDES]
+        self._box = {
+            s: (
+                np.asarray(getattr(config, f"{s}_wrist_lower"), float),
+                np.asarray(getattr(config, f"{s}_wrist_upper"), float),
+            )
+            for s in SIDES
+        }
+        self.open_pose = np.clip(0.0, np.asarray(lower, float), np.asarray(upper, float))
+        self._cache: tuple[NDArray[np.float64], Assessment] | None = None
+        self.events_total = 0
+
+    def assess(self, q: ArrayLike) -> Assessment:
+        """Wrist box excess and the smallest left-right capsule distance at ``q``."""
+        q = np.asarray(q, dtype=float)
+        if self._cache is not None and np.array_equal(self._cache[0], q):
+            return self._cache[1]
+        caps = self.poser.pose(q)
+        flanges = self.poser.frame_positions(self._flange_frames)
+        excess = {}
+        wrist = {}
+        for i, s in enumerate(SIDES):
+            wrist[s] = flanges[i]
+            excess[s] = box_excess(flanges[i], *self._box[s])
+        (la, lb, lr), (ra, rb, rr) = caps["left"], caps["right"]
+        d = capsule_distances(la, lb, lr, ra, rb, rr)
+        i, j = np.unravel_index(int(np.argmin(d)), d.shape)
+        sets = self.poser.sets
+        result = Assessment(
+            excess, wrist, float(d[i, j]), (sets["left"].names[i], sets["right"].names[j])
+        )
+        self._cache = (q.copy(), result)
+        return result
+
+    def check(
+        self, q_prev: ArrayLike, q_new: ArrayLike, forces: ArrayLike | None
+    ) -> tuple[NDArray[np.float64], list[SafetyEvent]]:
+        """The targets that may be sent instead of ``q_new`` (56,) and what was rejected.
+
+        Args:
+            q_prev: the targets sent last (56,) [rad] (assumed safe to hold).
+            q_new: the new targets (56,) [rad], already joint- and slew-limited.
+            forces: measured fingertip forces (10, 3) [N], world frame, or None.
+        """
+        q_prev = np.asarray(q_prev, dtype=float)
+        q = np.asarray(q_new, dtype=float).copy()
+        events: list[SafetyEvent] = []
+        if not self.config.enabled:
+            return q, events
+        if forces is not None:
+            f = np.linalg.norm(np.asarray(forces, float).reshape(NUM_FINGERTIPS, 3), axis=1)
+            for k, s in enumerate(SIDES):
+                peak = float(f[5 * k : 5 * k + 5].max())
+                if peak > self.config.max_fingertip_force:
+                    arm, hand = ARM_SLICES[s], HAND_SLICES[s]
+                    q[arm] = q_prev[arm]
+                    # Hand joints may open (move towards the open pose), not close further.
+                    opening = np.abs(q[hand] - self.open_pose[hand]) <= np.abs(
+                        q_prev[hand] - self.open_pose[hand]
+                    )
+                    q[hand] = np.where(opening, q[hand], q_prev[hand])
+                    events.append(
+                        SafetyEvent(
+                            "force_hold",
+                            s,
+                            peak,
+                            f"{s} fingertip force {peak:.1f} N > "
+                            f"{self.config.max_fingertip_force:.1f} N: {s} arm held, hand may "
+                            "only open",
+                        )
+                    )
+        before = self.assess(q_prev)
+        now = self.assess(q)
+        for s in SIDES:
+            if now.wrist_excess[s] > _TOL and now.wrist_excess[s] > before.wrist_excess[s] + _TOL:
+                arm = ARM_SLICES[s]
+                q[arm] = q_prev[arm]
+                lo, hi = self._box[s]
+                events.append(
+                    SafetyEvent(
+                        "workspace",
+                        s,
+                        now.wrist_excess[s],
+                        f"{s} wrist would be at {np.round(now.wrist_position[s], 3).tolist()} m, "
+                        f"{now.wrist_excess[s] * 1e3:.0f} mm outside its box "
+                        f"{lo.tolist()}..{hi.tolist()}: {s} arm held",
+                    )
+                )
+        if events and any(e.kind == "workspace" for e in events):
+            now = self.assess(q)
+        limit = self.config.min_distance
+        if now.min_distance < limit and now.min_distance < before.min_distance - _TOL:
+            for s in SIDES:
+                q[BRANCH_SLICES[s]] = q_prev[BRANCH_SLICES[s]]
+            a, b = now.closest_pair
+            events.append(
+                SafetyEvent(
+                    "arm_distance",
+                    "both",
+                    now.min_distance,
+                    f"{a} and {b} would be {now.min_distance * 1e3:.0f} mm apart "
+                    f"(< {limit * 1e3:.0f} mm): both sides held",
+                )
+            )
+        self.events_total += len(events)
+        return q, events
