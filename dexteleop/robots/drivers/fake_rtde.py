@@ -204,13 +204,19 @@ class FakeRTDEReceiveInterface:
 
 
 def fake_interfaces(
-    robot: FakeURController, realtime: bool = True
+    robots: FakeURController | dict[str, FakeURController], realtime: bool = True
 ) -> Callable[[str, bool], tuple[FakeRTDEControlInterface | None, FakeRTDEReceiveInterface]]:
-    """An ``interfaces=`` factory for :class:`URRtdeArmDriver` opening fakes over ``robot``."""
+    """An ``interfaces=`` factory for :class:`URRtdeArmDriver` opening fakes.
+
+    ``robots``: one controller for every host, or controllers by host address.
+    """
 
     def open_fakes(
         host: str, read_only: bool
     ) -> tuple[FakeRTDEControlInterface | None, FakeRTDEReceiveInterface]:
+        robot = robots[host] if isinstance(robots, dict) else robots
+        if not robot.link_up:
+            raise RuntimeError(f"cannot connect to {host}")
         robot.record("open", host, read_only)
         control = None if read_only else FakeRTDEControlInterface(robot, realtime=realtime)
         return control, FakeRTDEReceiveInterface(robot)

@@ -94,11 +94,12 @@ class ServoInterpolator:
         self._seg_t = min(self._seg_t + self.dt, self.period)
         error = self.reference() - self.position
         dist = np.abs(error)
-        # Largest speed from which the joint can still stop at the reference, and the speed
-        # that would reach it within this period: never faster than either, nor v_max.
-        v_des = np.sign(error) * np.minimum(
-            self.v_max, np.minimum(np.sqrt(2.0 * self.a_max * dist), dist / self.dt)
-        )
+        # Largest speed from which the joint still stops at the reference when it brakes
+        # by a_max*dt per period (the discrete form of sqrt(2 a d): d = v^2/2a + v dt/2),
+        # and the speed that reaches it within this period: never faster, nor v_max.
+        a, dt = self.a_max, self.dt
+        v_stop = a * (np.sqrt(0.25 * dt * dt + 2.0 * dist / a) - 0.5 * dt)
+        v_des = np.sign(error) * np.minimum(self.v_max, np.minimum(v_stop, dist / dt))
         dv = np.clip(v_des - self.velocity, -self.a_max * self.dt, self.a_max * self.dt)
         self.velocity = self.velocity + dv
         self.position = self.position + self.velocity * self.dt
