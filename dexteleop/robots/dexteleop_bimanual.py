@@ -239,6 +239,15 @@ class DexTeleopBimanual(Robot):
             self._send(q0 + (self._home - q0) * (k / n))
             if self.sim is None:
                 time.sleep(1.0 / self.config.fps)
+        if self.sim is None and not self.config.dry_run:
+            # Keep the target alive until the arms arrive (the servo watchdog would brake
+            # them where they are otherwise).
+            deadline = time.monotonic() + 3.0
+            while time.monotonic() < deadline:
+                if np.max(np.abs(self.backend.joint_positions() - self._home)) < 1e-3:
+                    break
+                self._send(self._home)
+                time.sleep(1.0 / self.config.fps)
         return True
 
     def disconnect(self) -> None:
