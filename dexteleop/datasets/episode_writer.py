@@ -289,6 +289,7 @@ class EpisodeWriter:
             _fsync_write(self.root / DATASET_JSON, json.dumps(info, indent=2))
         (self.root / RAW_DIR).mkdir(exist_ok=True)
         self._raw: RawStreamLogger | None = None
+        self._hardware_pending: list[dict[str, Any]] = []
         self._task: str | None = None
         self.closed = False
 
@@ -319,6 +320,19 @@ class EpisodeWriter:
             self._task = task
         self.dataset.add_frame(self.schema.build_frame(observation, step, task))
         self._raw.log_tick(observation, step)
+        if self._hardware_pending:
+            self._raw.log_hardware(self._hardware_pending)
+            self._hardware_pending = []
+
+    def log_hardware(self, records: list[dict[str, Any]]) -> None:
+        """Robot hardware records (safety events, faults, dry-run commands) for the episode
+        MCAP; kept until the episode's first frame opens the file, so none is lost."""
+        if not records:
+            return
+        if self._raw is None:
+            self._hardware_pending.extend(records)
+        else:
+            self._raw.log_hardware(records)
 
     def log_event(self, kind: str, origin: str) -> None:
         """Record an episode control event in the episode's MCAP (if one is open)."""
@@ -359,6 +373,7 @@ class EpisodeWriter:
         self._require_open()
         n = self.pending_frames
         self.dataset.clear_episode_buffer()
+        self._hardware_pending = []
         if self._raw is not None:
             self._raw.close()
             self._raw.path.unlink(missing_ok=True)

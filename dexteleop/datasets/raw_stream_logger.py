@@ -13,6 +13,8 @@ topic                    schema                      content (canonical orders)
                                                      ``engaged``, ``latency`` [s],
                                                      ``frame_time`` [s]
 ``/teleop/residual``     ``dexteleop.Residual``      ``dq`` (56) [rad], ``activation`` (10)
+``/robot/hardware``      ``dexteleop.HardwareLog``   robot safety events, arm faults and (dry
+                                                     run) the commands not sent
 =======================  ==========================  =======================================
 
 Tracking frames are written at the source's native rate (every frame the teleop consumed,
@@ -38,6 +40,7 @@ JOINT_STATE_TOPIC = "/robot/joint_state"
 TACTILE_TOPIC = "/robot/tactile"
 COMMAND_TOPIC = "/teleop/command"
 RESIDUAL_TOPIC = "/teleop/residual"
+HARDWARE_TOPIC = "/robot/hardware"
 
 
 def _array(desc: str) -> dict[str, Any]:
@@ -86,6 +89,24 @@ SCHEMAS: dict[str, dict[str, Any]] = {
             **_STAMP,
             "dq": _array("56 joint corrections, rad"),
             "activation": _array("10 contact activation weights"),
+        },
+    },
+    HARDWARE_TOPIC: {
+        "title": "dexteleop.HardwareLog",
+        "description": "Robot safety events, arm faults and dry-run commands",
+        "type": "object",
+        "properties": {
+            **_STAMP,
+            "kind": {
+                "type": "string",
+                "description": "command (dry run: not sent), force_hold, workspace, "
+                "arm_distance, fault, fault_cleared",
+            },
+            "driver": {"type": "string", "description": "command: left_arm, right_hand, ..."},
+            "side": {"type": "string"},
+            "q": _array("command: joint targets of that driver, rad"),
+            "value": {"type": "number", "description": "safety: N, m outside, or m apart"},
+            "detail": {"type": "string"},
         },
     },
 }
@@ -165,6 +186,23 @@ class RawStreamLogger:
             self._tick,
         )
         self._tick += 1
+
+    def log_hardware(self, records: list[dict[str, Any]]) -> None:
+        """Log robot hardware records (``kind`` plus optional driver, side, q, value, detail)."""
+        tw = time.time()
+        for rec in records:
+            tm = float(rec.get("t_monotonic", time.monotonic()))
+            msg = {
+                "tick": self._tick,
+                "t_monotonic": tm,
+                "kind": str(rec["kind"]),
+                "driver": str(rec.get("driver", "")),
+                "side": str(rec.get("side", "")),
+                "q": _floats(rec.get("q", [])),
+                "value": float(rec.get("value", 0.0)),
+                "detail": str(rec.get("detail", rec.get("command", ""))),
+            }
+            self._writer.write(HARDWARE_TOPIC, msg, tm, tw, self._tick)
 
     def log_event(self, kind: str, origin: str) -> None:
         """Log an episode control event raised outside the teleop (keyboard, timer)."""

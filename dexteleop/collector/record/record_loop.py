@@ -5,6 +5,12 @@ sees the latest joints and tactile); ``action = teleop.get_action()``;
 ``robot.send_action(action)``; then the frame (observation, ``teleop.last_step``, task)
 goes to the :class:`EpisodeWriter` and the viewer.
 
+While the robot reports a hardware fault (``robot.hardware_fault()``: protective or
+emergency stop, lost link) frames are not recorded: the episode pauses, keeps everything
+recorded before, resumes when the fault clears, and its metadata lists the faults and
+the paused ticks. Robot hardware records (``robot.drain_hardware_log()``: safety events,
+faults, dry-run commands) go to the episode MCAP every tick.
+
 Ticks follow a fixed schedule; a tick that overruns by more than a whole period skips the
 missed slots (counted as dropped frames, together with any frame the video encoder drops)
 and re-anchors the schedule instead of bursting to catch up.
@@ -39,6 +45,8 @@ class PhaseResult:
     dropped: int = 0
     peak_force: float = 0.0
     tick_times_s: list[float] = field(default_factory=list)
+    paused_ticks: int = 0
+    faults: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def loop_hz(self) -> float:
@@ -106,6 +114,7 @@ class RecordLoop:
         self.clock = clock
         self.sleep = sleep
         self.on_saved: Callable[[SavedEpisode], None] | None = None
+        self._fault: str | None = None
 
     # ----------------------------------------------------------------- session
     def run(self) -> RecordSummary:
@@ -135,6 +144,10 @@ class RecordLoop:
                         "peak_force_n": round(result.peak_force, 4),
                         "loop_hz": round(result.loop_hz, 3),
                     }
+                    if result.faults:
+                        # Marked: the operator sees which episodes had a fault-paused span.
+                        extra["hardware_faults"] = result.faults
+                        extra["paused_ticks"] = result.paused_ticks
                     # Simulated robots add the task's trial physics and the stages reached.
                     meta_fn = getattr(self.robot, "episode_metadata", None)
                     if callable(meta_fn):
@@ -190,6 +203,10 @@ class RecordLoop:
             t0 = self.clock()
             step, obs = self.tick(record)
             res.ticks += 1
+            if self._fault is not None:
+                res.paused_ticks += 1
+                if not res.faults or res.faults[-1]["detail"] != self._fault:
+                    res.faults.append({"tick": res.ticks - 1, "detail": self._fault})
             t1 = self.clock()
             res.tick_times_s.append(t1 - t0)
             if step is not None:
@@ -243,9 +260,21 @@ class RecordLoop:
             raise RecordingError(
                 f"teleop.last_step is a {type(step).__name__}; expected a TeleopStep"
             )
+        fault_fn = getattr(self.robot, "hardware_fault", None)
+        fault = fault_fn() if callable(fault_fn) else None
+        if fault != self._fault:
+            if fault is not None:
+                logger.error("hardware fault, recording paused: %s", fault)
+            else:
+                logger.warning("hardware fault cleared, recording resumes")
+            self._fault = fault
         sent = self.robot.send_action(action)
+        drain = getattr(self.robot, "drain_hardware_log", None)
+        hardware = drain() if callable(drain) else []
         if record and self.writer is not None:
-            self.writer.add_frame(obs, step, self.task)
+            if fault is None:
+                self.writer.add_frame(obs, step, self.task)
+            self.writer.log_hardware(hardware)
         if self.viewer is not None:
             self.viewer.log_tick(obs, step, sent)
         return step, obs
