@@ -144,8 +144,6 @@ class DexTeleopBimanual(Robot):
         then engages the teleoperator)."""
         if self.is_connected:
             raise DeviceAlreadyConnectedError(f"{self} is already connected")
-        from dexteleop.robots.models.robot_kinematics import RobotKinematics
-
         if self.config.backend == "sim":
             from dexteleop.robots.drivers.backend_factory import make_sim_backend
             from dexteleop.robots.sim.sim_factory import make_bimanual_sim
@@ -153,14 +151,11 @@ class DexTeleopBimanual(Robot):
             sim = make_bimanual_sim(self.config, task=self._task)
             backend = make_sim_backend(sim, dry_run=self.config.dry_run)
             model = sim.model
-            # The robot's own kinematics (task scenes may add non-hinge joints); the
-            # collision geometry is read from the scene, keyed by the robot's body names.
-            kin = RobotKinematics.default()
         else:
             from dexteleop.robots.drivers.backend_factory import make_real_backend
 
             factory = self._real_backend or make_real_backend
-            backend, kin, model = factory(self.config)
+            backend, model = factory(self.config)
             sim = None
         backend.connect()
         try:
@@ -174,7 +169,7 @@ class DexTeleopBimanual(Robot):
             )
             self.limiter = ActionLimiter(lower, upper, max_step)
             self.limiter.reset(backend.joint_positions())
-            self.safety = SafetyMonitor(self.config.safety, model, kin, lower, upper)
+            self.safety = SafetyMonitor(self.config.safety, model, lower, upper)
         except BaseException:
             backend.close()
             raise

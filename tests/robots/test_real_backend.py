@@ -194,7 +194,7 @@ def test_dry_run_reads_the_hardware_and_logs_commands_without_sending() -> None:
 def test_real_config_requires_hosts_and_matching_cameras() -> None:
     from dexteleop.errors import ConfigError
 
-    with pytest.raises(ConfigError, match="right_arm.host is empty"):
+    with pytest.raises(ConfigError, match=r"right_arm\.host is empty"):
         DexTeleopBimanualConfig(
             backend="real",
             cameras={},

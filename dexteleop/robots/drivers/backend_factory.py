@@ -81,11 +81,11 @@ def make_real_backend(
     arm_interfaces: Callable[..., Any] = default_rtde_interfaces,
     open_hand: Callable[..., Any] = open_sdk_hand,
     make_cameras: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
-) -> tuple[DriverBackend, RobotKinematics, Any]:
+) -> tuple[DriverBackend, Any]:
     """UR RTDE arms, Sharpa hands and LeRobot cameras for a ``DexTeleopBimanualConfig``.
 
-    Returns the backend, the kinematics it poses pads with, and the compiled MuJoCo
-    model of the robot (collision geometry for the safety checks). ``arm_interfaces``,
+    Returns the backend and the compiled MuJoCo model of the robot (home pose, and the
+    collision geometry of the safety checks). ``arm_interfaces``,
     ``open_hand`` and ``make_cameras`` replace the hardware boundary (tests).
     """
     from dexteleop.robots.models.bimanual_scene import build_bimanual_spec
@@ -142,7 +142,7 @@ def make_real_backend(
         command_log=log,
         kind="real",
     )
-    return backend, kin, model
+    return backend, model
 
 
 def vendor_elastomer_frames(assets_dir: Any) -> dict[Any, Any] | None:

@@ -63,14 +63,10 @@ class RobotKinematics:
             raise ValueError(f"q has shape {q.shape}; expected ({NUM_JOINTS},)")
         if self._q_last is not None and np.array_equal(q, self._q_last):
             return
-        q_pin = self.to_pinocchio(q)
+        q_pin = q if self._identity else q[np.argsort(self._to_pin)]
         pin.computeJointJacobians(self.model, self.data, q_pin)
         pin.updateFramePlacements(self.model, self.data)
         self._q_last = q.copy()
-
-    def to_pinocchio(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
-        """A canonical-order joint vector (56,) in pinocchio's q order."""
-        return q if self._identity else q[np.argsort(self._to_pin)]
 
     def frame_pose(self, q: ArrayLike, frame: str) -> NDArray[np.float64]:
         """World pose (4x4) of a named frame (any MuJoCo site or body of the robot)."""

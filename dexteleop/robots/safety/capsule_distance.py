@@ -11,6 +11,40 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 
+def _segment_distance(
+    p1: NDArray[np.float64],
+    q1: NDArray[np.float64],
+    p2: NDArray[np.float64],
+    q2: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Closest distance of segments p1-q1 and p2-q2, broadcast over leading axes [m]."""
+    d1 = q1 - p1
+    d2 = q2 - p2
+    r = p1 - p2
+    a = np.sum(d1 * d1, axis=-1)
+    e = np.sum(d2 * d2, axis=-1)
+    f = np.sum(d2 * r, axis=-1)
+    c = np.sum(d1 * r, axis=-1)
+    b = np.sum(d1 * d2, axis=-1)
+    shape = np.broadcast_shapes(a.shape, e.shape, f.shape)
+    a, e = np.broadcast_to(a, shape), np.broadcast_to(e, shape)
+    eps = 1e-12
+    denom = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # Closest points of the infinite lines (any point when parallel), clamped to
+        # segment 1; then the matching point on segment 2, clamped, and segment 1 again.
+        s = np.where(denom > eps, np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
+        s = np.where(a > eps, s, 0.0)
+        t = np.where(e > eps, (b * s + f) / e, 0.0)
+        s_lo = np.where(a > eps, np.clip(-c / a, 0.0, 1.0), 0.0)
+        s_hi = np.where(a > eps, np.clip((b - c) / a, 0.0, 1.0), 0.0)
+    s = np.where(t < 0.0, s_lo, np.where(t > 1.0, s_hi, s))
+    t = np.clip(t, 0.0, 1.0)
+    c1 = p1 + s[..., None] * d1
+    c2 = p2 + t[..., None] * d2
+    return np.linalg.norm(c1 - c2, axis=-1)
+
+
 def segment_distances(
     a1: ArrayLike, b1: ArrayLike, a2: ArrayLike, b2: ArrayLike
 ) -> NDArray[np.float64]:
@@ -21,34 +55,14 @@ def segment_distances(
     """
     p1, q1 = np.asarray(a1, float)[:, None, :], np.asarray(b1, float)[:, None, :]
     p2, q2 = np.asarray(a2, float)[None, :, :], np.asarray(b2, float)[None, :, :]
-    d1 = q1 - p1  # (N, 1, 3)
-    d2 = q2 - p2  # (1, M, 3)
-    r = p1 - p2  # (N, M, 3)
-    a = np.sum(d1 * d1, axis=-1)  # (N, 1)
-    e = np.sum(d2 * d2, axis=-1)  # (1, M)
-    f = np.sum(d2 * r, axis=-1)  # (N, M)
-    c = np.sum(d1 * r, axis=-1)
-    b = np.sum(d1 * d2, axis=-1)
-    eps = 1e-12
-    a_b = np.broadcast_to(a, f.shape)
-    e_b = np.broadcast_to(e, f.shape)
-    denom = a_b * e_b - b * b
-    # Parameter on segment 1 of the closest points of the infinite lines (any value when
-    # the segments are parallel), clamped to the segment.
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(denom > eps, np.clip((b * f - c * e_b) / denom, 0.0, 1.0), 0.0)
-        s = np.where(a_b > eps, s, 0.0)
-        t = np.where(e_b > eps, (b * s + f) / e_b, 0.0)
-    # Clamp t and recompute s for the clamped t.
-    t_lo, t_hi = t < 0.0, t > 1.0
-    t = np.clip(t, 0.0, 1.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s_lo = np.where(a_b > eps, np.clip(-c / a_b, 0.0, 1.0), 0.0)
-        s_hi = np.where(a_b > eps, np.clip((b - c) / a_b, 0.0, 1.0), 0.0)
-    s = np.where(t_lo, s_lo, np.where(t_hi, s_hi, s))
-    c1 = p1 + s[..., None] * d1
-    c2 = p2 + t[..., None] * d2
-    return np.linalg.norm(c1 - c2, axis=-1)
+    return _segment_distance(p1, q1, p2, q2)
+
+
+def paired_segment_distances(
+    a1: ArrayLike, b1: ArrayLike, a2: ArrayLike, b2: ArrayLike
+) -> NDArray[np.float64]:
+    """Closest distance of segment k of set 1 to segment k of set 2, (K,) [m]."""
+    return _segment_distance(*(np.asarray(x, float) for x in (a1, b1, a2, b2)))
 
 
 def capsule_distances(

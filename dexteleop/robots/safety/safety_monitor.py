@@ -31,13 +31,16 @@ from dexteleop.robots.models.bimanual_constants import (
     HAND_SLICES,
     NUM_FINGERTIPS,
 )
-from dexteleop.robots.models.robot_kinematics import RobotKinematics
 from dexteleop.robots.models.sharpa_wave_constants import SIDES, Side
-from dexteleop.robots.safety.capsule_distance import box_excess, capsule_distances
+from dexteleop.robots.safety.capsule_distance import box_excess, paired_segment_distances
 from dexteleop.robots.safety.robot_capsules import CapsulePoser
 from dexteleop.robots.safety.safety_config import SafetyConfig
 
 _TOL = 1e-9
+# Pairs whose bounding spheres are farther apart than the margin plus this [m] are not
+# measured exactly: Assessment.min_distance is exact below the margin + NEAR_WINDOW and a
+# lower bound above it.
+NEAR_WINDOW = 0.05
 
 
 @dataclass(frozen=True)
@@ -59,7 +62,8 @@ class SafetyEvent:
 
 @dataclass(frozen=True)
 class Assessment:
-    """Geometry of one joint vector: wrist excess per side [m], arm-arm distance [m]."""
+    """Geometry of one joint vector: wrist excess per side [m], arm-arm distance [m]
+    (exact below ``min_distance + NEAR_WINDOW``, a lower bound above)."""
 
     wrist_excess: dict[Side, float]
     wrist_position: dict[Side, NDArray[np.float64]]
@@ -72,8 +76,7 @@ class SafetyMonitor:
 
     Args:
         config: limits.
-        model: the compiled MuJoCo robot model (collision geometry).
-        kin: kinematics of that model.
+        model: a compiled MuJoCo scene holding the robot (collision geometry, kinematics).
         lower, upper: joint limits (56,) [rad] (the hand's open pose is clipped to them).
     """
 
@@ -81,14 +84,12 @@ class SafetyMonitor:
         self,
         config: SafetyConfig,
         model: mujoco.MjModel,
-        kin: RobotKinematics,
         lower: ArrayLike,
         upper: ArrayLike,
     ) -> None:
         config.validate()
         self.config = config
-        self.poser = CapsulePoser(model, kin)
-        self._flange_frames = [kin.model.getFrameId(FLANGE_SITES[s]) for s in SIDES]
+        self.poser = CapsulePoser(model, sites=tuple(FLANGE_SITES[s] for s in SIDES))
         self._box = {
             s: (
                 np.asarray(getattr(config, f"{s}_wrist_lower"), float),
@@ -106,19 +107,30 @@ class SafetyMonitor:
         if self._cache is not None and np.array_equal(self._cache[0], q):
             return self._cache[1]
         caps = self.poser.pose(q)
-        flanges = self.poser.frame_positions(self._flange_frames)
+        flanges = self.poser.site_positions()
         excess = {}
         wrist = {}
         for i, s in enumerate(SIDES):
             wrist[s] = flanges[i]
             excess[s] = box_excess(flanges[i], *self._box[s])
         (la, lb, lr), (ra, rb, rr) = caps["left"], caps["right"]
-        d = capsule_distances(la, lb, lr, ra, rb, rr)
-        i, j = np.unravel_index(int(np.argmin(d)), d.shape)
+        # Broad phase: bounding spheres give a lower bound per pair; exact capsule
+        # distances only for pairs that may be within the margin plus NEAR_WINDOW.
+        lc, rc = 0.5 * (la + lb), 0.5 * (ra + rb)
+        lR = 0.5 * np.linalg.norm(lb - la, axis=1) + lr
+        rR = 0.5 * np.linalg.norm(rb - ra, axis=1) + rr
+        bound = np.linalg.norm(lc[:, None] - rc[None], axis=-1) - lR[:, None] - rR[None]
+        near_i, near_j = np.nonzero(bound < self.config.min_distance + NEAR_WINDOW)
+        if near_i.size:
+            d = paired_segment_distances(la[near_i], lb[near_i], ra[near_j], rb[near_j])
+            d = d - lr[near_i] - rr[near_j]
+            k = int(np.argmin(d))
+            i, j, dmin = int(near_i[k]), int(near_j[k]), float(d[k])
+        else:
+            i, j = np.unravel_index(int(np.argmin(bound)), bound.shape)
+            dmin = float(bound[i, j])
         sets = self.poser.sets
-        result = Assessment(
-            excess, wrist, float(d[i, j]), (sets["left"].names[i], sets["right"].names[j])
-        )
+        result = Assessment(excess, wrist, dmin, (sets["left"].names[i], sets["right"].names[j]))
         self._cache = (q.copy(), result)
         return result
 

@@ -6,7 +6,6 @@ import mujoco
 import numpy as np
 
 from dexteleop.robots.models.bimanual_scene import build_bimanual_spec
-from dexteleop.robots.models.robot_kinematics import RobotKinematics
 from dexteleop.robots.safety.capsule_distance import box_excess, segment_distances
 from dexteleop.robots.safety.robot_capsules import CapsulePoser
 
@@ -39,11 +38,12 @@ def test_box_excess() -> None:
 
 
 def test_robot_capsules_agree_with_mujoco_geometry_distances() -> None:
-    """Capsules from the model posed by pinocchio: the same distance MuJoCo computes for
-    capsule pairs, and never more for the palm boxes (the capsule encloses the box)."""
+    """Capsules from the model, posed on a private MjData: the same distance MuJoCo's
+    narrow phase computes for capsule pairs, never more for the palm boxes (the capsule
+    encloses the box)."""
     model = build_bimanual_spec().compile()
     data = mujoco.MjData(model)
-    poser = CapsulePoser(model, RobotKinematics.from_mujoco(model))
+    poser = CapsulePoser(model)
     rng = np.random.default_rng(0)
     home = np.array(model.key("home").qpos)
     ids = {s: [model.geom(n).id for n in poser.sets[s].names] for s in ("left", "right")}

@@ -19,7 +19,7 @@ HOME = np.array(MODEL.key("home").qpos)
 
 
 def _monitor(**kw) -> SafetyMonitor:
-    return SafetyMonitor(SafetyConfig(**kw), MODEL, KIN, KIN.lower, KIN.upper)
+    return SafetyMonitor(SafetyConfig(**kw), MODEL, KIN.lower, KIN.upper)
 
 
 def _no_box(**kw) -> SafetyMonitor:
@@ -92,8 +92,9 @@ def test_workspace_exit_holds_that_arm_only() -> None:
     np.testing.assert_array_equal(sent[ARM_SLICES["right"]], up[ARM_SLICES["right"]])
     np.testing.assert_array_equal(sent[HAND_SLICES["left"]], up[HAND_SLICES["left"]])
     # Back down towards the box from outside is allowed.
-    sent2, events2 = mon.check(up, HOME + (up - HOME) * 0.5, None)
-    assert events2 == []
+    half = HOME + (up - HOME) * 0.5
+    sent2, events2 = mon.check(up, half, None)
+    assert events2 == [] and np.array_equal(sent2, half)
 
 
 def test_force_hold_freezes_the_arm_and_lets_the_hand_only_open() -> None:
