@@ -1,8 +1,9 @@
-"""What ``DexTeleopBimanual`` needs from a backend: the MuJoCo simulation now, hardware later.
+"""What ``DexTeleopBimanual`` needs from a backend, in sim and on hardware.
 
-A real backend (UR RTDE for the arms, the Sharpa SDK for the hands and tactile pads,
-LeRobot camera drivers) implements the same methods with the same units and frames, so
-the robot's features, limits and safety clamps stay identical across backends.
+:class:`~dexteleop.robots.drivers.driver_backend.DriverBackend` implements it for both:
+MuJoCo drivers for the sim; UR RTDE for the arms, the Sharpa SDK for the hands and tactile
+pads and LeRobot cameras for the real robot. Same methods, units and frames, so the
+robot's features, limits and safety checks stay identical across backends.
 """
 
 from __future__ import annotations
