@@ -210,3 +210,23 @@ def test_real_config_requires_hosts_and_matching_cameras() -> None:
                 cameras={"head": OpenCVCameraConfig(index_or_path=0, width=640, height=480)},
             ),
         )
+
+
+def test_real_flags_parse_with_lerobot_camera_types() -> None:
+    import draccus
+
+    cfg = draccus.parse(
+        DexTeleopBimanualConfig,
+        args=[
+            "--backend=real",
+            "--real.left_arm.host=192.168.1.101",
+            "--real.right_arm.host=192.168.1.102",
+            "--cameras={head: {width: 640, height: 480, fps: 30}}",
+            "--real.cameras={head: {type: intelrealsense, serial_number_or_name: '1', "
+            "width: 640, height: 480, fps: 30}}",
+            "--safety.min_distance=0.03",
+            "--dry_run=true",
+        ],
+    )
+    assert type(cfg.real.cameras["head"]).__name__ == "RealSenseCameraConfig"
+    assert cfg.dry_run and cfg.safety.min_distance == 0.03

@@ -119,11 +119,6 @@ class DriverBackend:
         if self._advance is not None:
             self._advance()
 
-    def hold(self) -> None:
-        """Stop the arms where they are (faults, shutdown)."""
-        for side in SIDES:
-            self.arms[side].stop()
-
     def joint_positions(self) -> NDArray[np.float64]:
         q = np.empty(NUM_JOINTS)
         for side in SIDES:

@@ -6,6 +6,11 @@ from dataclasses import dataclass, field
 
 from lerobot.cameras.configs import CameraConfig
 
+# Register the camera types ``--robot.real.cameras`` may name (``opencv``, ``intelrealsense``);
+# the configuration modules import no camera driver.
+from lerobot.cameras.opencv.configuration_opencv import OpenCVCameraConfig  # noqa: F401
+from lerobot.cameras.realsense.configuration_realsense import RealSenseCameraConfig  # noqa: F401
+
 from dexteleop.robots.drivers.sharpa_hand_driver import SharpaHandConfig
 from dexteleop.robots.drivers.ur_rtde_arm_driver import URRtdeArmConfig
 

@@ -1,0 +1,1 @@
+"""Command safety checks: wrist workspace, arm-arm capsule distance, fingertip-force hold."""
