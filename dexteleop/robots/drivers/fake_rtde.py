@@ -133,6 +133,14 @@ class FakeRTDEControlInterface:
     def stopJ(self, a: float = 2.0, asynchronous: bool = False) -> None:
         self.robot.record("stopJ", a, asynchronous)
 
+    def setWatchdog(self, min_frequency: float = 10.0) -> bool:
+        self.robot.record("setWatchdog", min_frequency)
+        return True
+
+    def kickWatchdog(self) -> bool:
+        self.robot.record("kickWatchdog")
+        return True
+
     def stopScript(self) -> None:
         self.robot.record("stopScript")
 

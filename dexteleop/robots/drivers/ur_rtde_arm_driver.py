@@ -13,7 +13,9 @@ acceleration) and streams ``servoJ`` once per controller period (``initPeriod`` 
 - watchdog: no target for ``hold_after_s`` -> brake to rest at the current position; none
   for ``stop_after_s`` -> ``servoStop`` + ``stopJ`` (the arm stands still, servoing
   off). The next target restarts servoing from the measured joints. So a crashed or
-  stalled control loop stops the arms even when nobody calls :meth:`disconnect`.
+  stalled control loop stops the arms even when nobody calls :meth:`disconnect`; and the
+  controller's own RTDE watchdog (``setWatchdog``, fed by ``servoJ`` or ``kickWatchdog``)
+  stops them if the whole process dies.
 
 Only this module touches ``rtde_control`` / ``rtde_receive``, imported lazily; tests and
 benchmarks pass ``interfaces=`` (see :mod:`dexteleop.robots.drivers.fake_rtde`).
@@ -64,6 +66,9 @@ class URRtdeArmConfig:
         stop_after_s: without a new target this long, ``servoStop`` + ``stopJ`` [s].
         stop_deceleration: ``stopJ`` joint deceleration [rad/s^2].
         reconnect_interval_s: time between reconnect attempts after a lost link [s].
+        controller_watchdog_hz: the controller-side RTDE watchdog (``setWatchdog``): the
+            controller stops the arm when the PC sends nothing for longer than 1/this, which
+            also covers a killed process (0: off).
     """
 
     host: str = ""
@@ -76,6 +81,7 @@ class URRtdeArmConfig:
     stop_after_s: float = 0.5
     stop_deceleration: float = 2.0
     reconnect_interval_s: float = 1.0
+    controller_watchdog_hz: float = 10.0
 
     def validate(self, name: str) -> None:
         """Raise :class:`ConfigError` naming the first out-of-range field."""
@@ -89,6 +95,7 @@ class URRtdeArmConfig:
             (self.stop_after_s <= 5.0, "stop_after_s", "(hold_after_s, 5] s"),
             (self.stop_deceleration > 0.0, "stop_deceleration", "> 0 rad/s^2"),
             (self.reconnect_interval_s > 0.0, "reconnect_interval_s", "> 0 s"),
+            (0.0 <= self.controller_watchdog_hz <= 500.0, "controller_watchdog_hz", "[0, 500] Hz"),
         ]
         for ok, attr, expected in checks:
             if not ok:
@@ -194,6 +201,8 @@ class URRtdeArmDriver:
             )
         self.interp.reset(self._actual_q())
         if self.control is not None:
+            if self.config.controller_watchdog_hz > 0:
+                self.control.setWatchdog(self.config.controller_watchdog_hz)
             self._running.set()
             self._thread = threading.Thread(
                 target=self._servo_loop, name=f"{self.name}-servo", daemon=True
@@ -298,6 +307,7 @@ class URRtdeArmDriver:
             if self._stop_request:
                 self._stop_request = False
                 self._stop_motion()
+                self._kick()
                 return
             pending, self._pending = self._pending, None
             if pending is not None:
@@ -307,12 +317,14 @@ class URRtdeArmDriver:
                 self.interp.set_target(pending)
                 self._held = False
             if not self._servoing and pending is None:
+                self._kick()
                 return
             age = now - (self._last_target_t if self._last_target_t is not None else now)
             if age > self.config.stop_after_s:
                 self.stats.watchdog_stops += 1
                 logger.warning("%s: no target for %.3f s; stopping the arm", self.name, age)
                 self._stop_motion()
+                self._kick()
                 return
             if age > self.config.hold_after_s and not self._held:
                 self.stats.holds += 1
@@ -346,6 +358,11 @@ class URRtdeArmDriver:
             return True, int(self.receive.getRobotMode()), int(self.receive.getSafetyStatusBits())
         except RuntimeError:
             return False, 0, 0
+
+    def _kick(self) -> None:
+        """Keep the controller watchdog fed while idle (servoJ feeds it while servoing)."""
+        if self.config.controller_watchdog_hz > 0:
+            self.control.kickWatchdog()
 
     def _on_fault(self, fault: ArmFault, detail: str) -> None:
         self.stats.fault_periods += 1

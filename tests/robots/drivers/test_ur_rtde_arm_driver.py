@@ -233,3 +233,19 @@ def test_a_stalled_control_loop_stops_the_arm_without_disconnect() -> None:
         assert robot.count("stopJ") == 1
     finally:
         d.disconnect()
+
+
+def test_controller_watchdog_is_set_and_fed_while_idle() -> None:
+    robot, clock = FakeURController(), Clock()
+    d = _driver(robot, clock)
+    _ticks(d, clock, 10)  # idle: no target yet
+    assert robot.count("kickWatchdog") == 10 and robot.count("servoJ") == 0
+    d.send_joint_targets(np.full(6, 0.01))
+    _ticks(d, clock, 10)  # servoing: servoJ feeds the watchdog
+    assert robot.count("kickWatchdog") == 10 and robot.count("servoJ") == 10
+    d2 = URRtdeArmDriver(
+        "arm", URRtdeArmConfig(host="h"), 1 / 30, interfaces=fake_interfaces(robot)
+    )
+    d2.connect()
+    d2.disconnect()
+    assert robot.args("setWatchdog") == [(10.0,)]
