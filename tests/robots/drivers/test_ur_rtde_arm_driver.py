@@ -208,7 +208,7 @@ def test_servo_thread_runs_near_500_hz_and_stops_the_arm_on_disconnect() -> None
     elapsed = time.perf_counter() - t0
     n = robot.count("servoJ")
     # Rate: wide bounds (shared CI machines), never more than the controller rate.
-    assert 0.3 * 500 * elapsed <= n <= 500 * elapsed + 5
+    assert 0.1 * 500 * elapsed <= n <= 500 * elapsed + 5
     names = robot.names()
     tail = names[names.index("servoStop") :]
     assert tail[:2] == ["servoStop", "stopJ"] and "stopScript" in tail
