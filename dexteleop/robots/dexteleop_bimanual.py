@@ -174,7 +174,8 @@ class DexTeleopBimanual(Robot):
             backend.close()
             raise
         self.sim, self.backend = sim, backend
-        self._home = np.asarray(model.key("home").qpos, dtype=float)[:NUM_JOINTS].copy()
+        adr = model.jnt_qposadr[[model.joint(n).id for n in JOINT_NAMES]]
+        self._home = np.asarray(model.key("home").qpos, dtype=float)[adr].copy()
         self._fault = None
         self._start_stage_tracking()
         self._last_tick_wall = None

@@ -69,3 +69,17 @@ def test_sim_dry_run_logs_commands_and_the_sim_holds_still() -> None:
         log = robot.drain_hardware_log()
         assert len(log) == 10 * 4 and all(r["kind"] == "command" for r in log)
         assert robot.sim.time > 0.3  # the simulation ran; only the commands were withheld
+
+
+def test_move_home_ramps_back_through_the_limited_path() -> None:
+    with DexTeleopBimanual(DexTeleopBimanualConfig(cameras={}, task="ball_assembly")) as robot:
+        home = robot.sim.joint_positions()
+        away = home.copy()
+        away[LEFT_ARM] += 0.2
+        for _ in range(30):
+            robot.send_action(_action(away))
+        assert np.abs(robot.sim.joint_positions() - home).max() > 0.1
+        assert robot.move_home(speed=1.0)
+        for _ in range(15):  # let the position servos settle on the last target
+            robot.send_action(_action(home))
+        np.testing.assert_allclose(robot.sim.joint_positions()[LEFT_ARM], home[LEFT_ARM], atol=0.01)
