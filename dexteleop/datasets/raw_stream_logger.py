@@ -41,6 +41,13 @@ TACTILE_TOPIC = "/robot/tactile"
 COMMAND_TOPIC = "/teleop/command"
 RESIDUAL_TOPIC = "/teleop/residual"
 HARDWARE_TOPIC = "/robot/hardware"
+# One message at the end of an episode: the tracking quality counters (as the metadata).
+QUALITY_TOPIC = "/teleop/tracking_quality"
+QUALITY_SCHEMA: dict[str, Any] = {
+    "title": "dexteleop.TrackingQuality",
+    "description": "Per-episode tracking quality counters (see meta/dexteleop_episodes.jsonl)",
+    "type": "object",
+}
 
 
 def _array(desc: str) -> dict[str, Any]:
@@ -207,6 +214,11 @@ class RawStreamLogger:
     def log_event(self, kind: str, origin: str) -> None:
         """Log an episode control event raised outside the teleop (keyboard, timer)."""
         self._writer.write_event(EpisodeEvent(kind, time.monotonic(), time.time(), origin))  # type: ignore[arg-type]
+
+    def log_quality(self, quality: dict[str, Any]) -> None:
+        """Log the episode's tracking quality counters (once, before closing)."""
+        self._writer.add_channel(QUALITY_TOPIC, QUALITY_SCHEMA)
+        self._writer.write(QUALITY_TOPIC, quality, time.monotonic(), time.time())
 
     @property
     def messages_written(self) -> int:

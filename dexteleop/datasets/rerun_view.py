@@ -324,6 +324,14 @@ class RerunView:
                 rr.LineStrips3D([p[list(c)] for c in HAND_CHAINS], colors=color),
             )
 
+    def log_quality(self, quality: Mapping[str, Any]) -> None:
+        """Tracking quality counters of an episode: numbers as scalars, all as text."""
+        for k, v in quality.items():
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                self.rec.log(f"quality/{k}", rr.Scalars([float(v)]))
+        lines = [f"{k}: {v}" for k, v in quality.items()]
+        self.rec.log("quality/summary", rr.TextDocument("\n".join(lines)))
+
     def log_images(self, images: Mapping[str, NDArray[np.uint8]]) -> None:
         for name, img in images.items():
             self.rec.log(f"cameras/{name}", rr.Image(img))

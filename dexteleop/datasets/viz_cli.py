@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import logging
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,9 +25,15 @@ import numpy as np
 from dexteleop.datasets.dataset_schema import DatasetSchema, frame_arrays
 from dexteleop.datasets.episode_writer import DATASET_JSON
 from dexteleop.datasets.mcap import HAND_TOPICS, McapStreamReader
-from dexteleop.datasets.raw_stream_logger import COMMAND_TOPIC, JOINT_STATE_TOPIC, TACTILE_TOPIC
+from dexteleop.datasets.mcap.mcap_read_report import McapReadReport
+from dexteleop.datasets.raw_stream_logger import (
+    COMMAND_TOPIC,
+    JOINT_STATE_TOPIC,
+    QUALITY_TOPIC,
+    TACTILE_TOPIC,
+)
 from dexteleop.datasets.rerun_view import RerunView, make_blueprint, open_recording
-from dexteleop.errors import ConfigError, RecordingError
+from dexteleop.errors import ConfigError, DexTeleopError, RecordingError
 
 logger = logging.getLogger(__name__)
 
@@ -89,39 +96,54 @@ def log_dataset_episode(view: RerunView, repo_id: str, root: Path, episode: int)
     return len(ds)
 
 
-def log_mcap(view: RerunView, path: Path) -> int:
-    """Log an episode MCAP's raw streams at their log times; returns the messages logged."""
+def log_mcap(view: RerunView, path: Path) -> tuple[int, McapReadReport]:
+    """Log an episode MCAP's raw streams at their log times.
+
+    Damaged parts are skipped (and logged with their offsets); returns the messages logged
+    and the read report. Raises :class:`RecordingError` when nothing could be shown.
+    """
     reader = McapStreamReader(path)
     t0: int | None = None
     n = 0
     hands = {topic: side for side, topic in HAND_TOPICS.items()}
-    try:
-        for m in reader.messages():
-            t0 = m.log_time_ns if t0 is None else t0
-            view.set_time((m.log_time_ns - t0) * 1e-9)
-            d = m.data
-            if m.topic == JOINT_STATE_TOPIC:
-                view.log_robot(np.asarray(d["position"]))
-            elif m.topic == TACTILE_TOPIC:
-                view.log_tactile(np.asarray(d["force"]), np.asarray(d["contact_point"]))
-            elif m.topic == COMMAND_TOPIC:
-                view.log_command(np.asarray(d["q_tele"]), np.asarray(d["q_final"]))
-            elif m.topic in hands:
-                # Raw tracking is in the source's frame (usually the headset's), so it gets
-                # its own space instead of being drawn in the robot world.
-                side = hands[m.topic]
-                joints = np.zeros((2, 26, 3))
-                valid = np.zeros(2, bool)
-                k = 0 if side == "left" else 1
-                joints[k] = np.asarray(d["positions"]).reshape(26, 3)
-                valid[k] = bool(d.get("tracked", True))
-                view.log_hands(joints, valid, root=f"tracking_{d.get('frame_id', 'xr')}")
-            else:
-                continue
-            n += 1
-    except RecordingError as e:
-        logger.warning("%s (showing what was read before)", e)
-    return n
+    quality: list[dict[str, object]] = []
+    for m in reader.messages():
+        t0 = m.log_time_ns if t0 is None else t0
+        view.set_time((m.log_time_ns - t0) * 1e-9)
+        d = m.data
+        if m.topic == JOINT_STATE_TOPIC:
+            view.log_robot(np.asarray(d["position"]))
+        elif m.topic == TACTILE_TOPIC:
+            view.log_tactile(np.asarray(d["force"]), np.asarray(d["contact_point"]))
+        elif m.topic == COMMAND_TOPIC:
+            view.log_command(np.asarray(d["q_tele"]), np.asarray(d["q_final"]))
+        elif m.topic in hands:
+            # Raw tracking is in the source's frame (usually the headset's), so it gets
+            # its own space instead of being drawn in the robot world.
+            side = hands[m.topic]
+            joints = np.zeros((2, 26, 3))
+            valid = np.zeros(2, bool)
+            k = 0 if side == "left" else 1
+            joints[k] = np.asarray(d["positions"]).reshape(26, 3)
+            valid[k] = bool(d.get("tracked", True))
+            view.log_hands(joints, valid, root=f"tracking_{d.get('frame_id', 'xr')}")
+        elif m.topic == QUALITY_TOPIC:
+            view.log_quality(d)
+            quality.append(d)
+        else:
+            continue
+        n += 1
+    rep = reader.report
+    if n == 0:
+        raise RecordingError(
+            f"MCAP file {str(path)!r} holds nothing to show ({rep.describe()}); expected "
+            "dexteleop raw streams (/robot/..., /teleop/..., /tracking/...)"
+        )
+    if rep.damaged:
+        print(f"warning: {path}: {rep.describe()}", file=sys.stderr)
+    for q in quality:
+        print(f"tracking quality: {json.dumps(q)}")
+    return n, rep
 
 
 def run(cfg: VizConfig) -> dict[str, object]:
@@ -145,21 +167,31 @@ def run(cfg: VizConfig) -> dict[str, object]:
         print(f"serving Rerun at {url} (open with: rerun --connect {url})", flush=True)
     window = _force_window(cfg, cfg.root if cfg.mcap is None else cfg.mcap.parent.parent)
     view = RerunView(rec, cameras, force_window=window, image_every=cfg.image_every)
+    report = None
     if cfg.mcap is not None:
-        n = log_mcap(view, cfg.mcap)
+        n, report = log_mcap(view, cfg.mcap)
     else:
         assert cfg.repo_id is not None and cfg.root is not None
         n = log_dataset_episode(view, cfg.repo_id, cfg.root, cfg.episode)
     rec.flush()
     if url is None:
         rec.disconnect()  # closes the file sink, writing the .rrd footer
-    return {"logged": n, "rrd": str(cfg.save) if cfg.save else None, "url": url}
+    return {
+        "logged": n,
+        "rrd": str(cfg.save) if cfg.save else None,
+        "url": url,
+        "mcap_report": report.to_dict() if report is not None else None,
+    }
 
 
 def main(argv: list[str] | None = None) -> None:
     logging.basicConfig(level=logging.INFO)
     cfg = draccus.parse(VizConfig, args=argv)
-    out = run(cfg)
+    try:
+        out = run(cfg)
+    except DexTeleopError as e:
+        print(f"dexteleop-viz: {e}", file=sys.stderr)
+        raise SystemExit(2) from None
     if out["rrd"]:
         print(f"wrote {out['rrd']} ({out['logged']} entries; open with: rerun {out['rrd']})")
     if out["url"]:

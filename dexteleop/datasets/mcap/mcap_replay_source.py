@@ -10,6 +10,7 @@ from pathlib import Path
 from dexteleop.collector.tracking.episode_event import EpisodeEvent
 from dexteleop.collector.tracking.tracking_frame import TrackingFrame
 from dexteleop.collector.tracking.tracking_source import TrackingSource
+from dexteleop.datasets.mcap.mcap_read_report import McapReadReport
 from dexteleop.datasets.mcap.mcap_stream_reader import McapStreamReader
 from dexteleop.errors import ConfigError, RecordingError
 
@@ -19,8 +20,10 @@ log = logging.getLogger(__name__)
 class McapReplaySource(TrackingSource):
     """Frames and episode events from an MCAP file, at recorded speed or flat out.
 
-    Frames keep their recorded timestamps. A damaged file replays its readable prefix,
-    then the stream ends and :attr:`error` holds the :class:`RecordingError`.
+    Frames keep their recorded timestamps. A damaged file replays every intact chunk
+    (what was skipped is logged, with offsets, and kept in :attr:`report`); a file with no
+    readable tracking frame (empty, foreign, random, cut before the first chunk) raises
+    :class:`RecordingError` here, so a replay never runs on an empty stream.
 
     Args:
         path: the MCAP file.
@@ -42,39 +45,40 @@ class McapReplaySource(TrackingSource):
         self.reader = McapStreamReader(path)
         self.speed = speed
         self._clock = clock or time.monotonic
-        self._first_ns = self.reader.first_log_time_ns()
+        self._first_ns = self.reader.first_frame_time_ns()
+        if self._first_ns is None:
+            raise RecordingError(
+                f"MCAP file {str(self.reader.path)!r} holds no readable tracking frame "
+                f"({self.reader.report.describe()}); expected a dexteleop tracking recording "
+                "(topics /tracking/...)"
+            )
         self._offset_s = 0.0
         self._iter: Iterator[TrackingFrame | EpisodeEvent] | None = None
         self._pending: TrackingFrame | None = None
         self._play_t0 = 0.0
         self._rec_t0: float | None = None
         self.finished = False
-        self.error: RecordingError | None = None
 
     def connect(self) -> None:
         self.seek(self._offset_s)
         super().connect()
 
     def seek(self, t_s: float) -> None:
-        """Continue from ``t_s`` s after the first recorded message."""
+        """Continue from ``t_s`` s after the first recorded tracking frame."""
         if not t_s >= 0:
             raise ConfigError(f"seek time is {t_s!r} s; expected >= 0")
         self._offset_s = float(t_s)
         start = None if self._first_ns is None else self._first_ns + round(t_s * 1e9)
-        self._iter = self._guarded(self.reader.items(start))
+        self._iter = self.reader.items(start)
         self._pending = None
         self._rec_t0 = None
         self.finished = False
         self._reset_order()
 
-    def _guarded(
-        self, it: Iterator[TrackingFrame | EpisodeEvent]
-    ) -> Iterator[TrackingFrame | EpisodeEvent]:
-        try:
-            yield from it
-        except RecordingError as e:
-            self.error = e
-            log.warning("%s", e)
+    @property
+    def report(self) -> McapReadReport:
+        """What the current pass read and skipped (complete once :attr:`finished`)."""
+        return self.reader.report
 
     def _next_frame(self) -> TrackingFrame | None:
         assert self._iter is not None

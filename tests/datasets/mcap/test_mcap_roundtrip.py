@@ -111,7 +111,7 @@ def test_seek_and_paced_replay(tmp_path, frames):
 
 
 @pytest.mark.parametrize("damage", ["truncate", "flip"])
-def test_damaged_file_names_where_it_broke_and_prefix_replays(tmp_path, frames, damage):
+def test_damaged_file_reports_where_and_replays_the_rest(tmp_path, frames, damage):
     path = _write(tmp_path / "d.mcap", frames, chunk_size=8192)
     data = bytearray(path.read_bytes())
     cut = len(data) // 2
@@ -122,21 +122,25 @@ def test_damaged_file_names_where_it_broke_and_prefix_replays(tmp_path, frames, 
     path.write_bytes(bytes(data))
 
     reader = McapStreamReader(path)
-    got = []
-    with pytest.raises(RecordingError, match=r"byte offset \d+") as e:
-        for f in reader.frames():
-            got.append(f)
-    assert "truncated or corrupt" in str(e.value) and str(path) in str(e.value)
+    got = list(reader.frames())
+    rep = reader.report
+    assert rep.damaged and rep.skipped
+    assert rep.skipped[0].offset <= cut <= rep.skipped[0].offset + rep.skipped[0].length
     assert 0 < len(got) < len(frames)
-    for a, b in zip(frames, got, strict=False):
-        _same(a, b)
+    if damage == "truncate":
+        assert rep.truncated
+        for a, b in zip(frames, got, strict=False):
+            _same(a, b)
+    else:  # frames after the bad chunk come back too
+        _same(got[-1], frames[-1])
+        assert len(got) > 0.7 * len(frames)
 
     src = McapReplaySource(path, speed=None)
     n = 0
     with src:
         while src.read() is not None:
             n += 1
-    assert n == len(got) and src.finished and isinstance(src.error, RecordingError)
+    assert n == len(got) and src.finished and src.report.damaged
 
 
 def test_garbage_file_is_a_clear_error(tmp_path):
