@@ -68,6 +68,8 @@ class DexTeleopQuestConfig(TeleoperatorConfig):
         ramp_time_s: time to blend from the measured pose to the tracked command on
             engaging and when tracking returns [s].
         max_frame_age_s: live frames older than this are dropped as stale [s].
+        tracking_lost_s: a control tick counts as untracked when no hand was tracked for
+            this long (tracking quality; the hold-and-ramp safety acts per frame) [s].
         operator_translation: robot-world position of the headset origin [m].
         operator_yaw: operator heading relative to the robot [rad].
     """
@@ -83,6 +85,7 @@ class DexTeleopQuestConfig(TeleoperatorConfig):
     engage: str | None = None
     ramp_time_s: float = 1.0
     max_frame_age_s: float = 0.1
+    tracking_lost_s: float = 0.25
     operator_translation: tuple[float, float, float] = (-0.2, 0.0, -0.25)
     operator_yaw: float = 0.0
 

@@ -35,6 +35,7 @@ from dexteleop.collector.retarget.hand_retargeter import HandRetargeter
 from dexteleop.collector.retarget.operator_calibration import OperatorCalibration
 from dexteleop.collector.tracking.coordinate_frames import OperatorToRobotConfig, xr_to_world
 from dexteleop.collector.tracking.tracking_frame import TrackingFrame
+from dexteleop.collector.tracking.tracking_quality import TrackingQuality
 from dexteleop.collector.tracking.tracking_source import TrackingSource
 from dexteleop.datasets.teleop_step import TeleopStep
 from dexteleop.robots.dexteleop_bimanual import JOINT_KEYS
@@ -122,6 +123,7 @@ class DexTeleopQuest(Teleoperator):
         self._reset_state()
         self.source = self._make_source()
         self.source.connect()
+        self.quality.reset(self.source.counters())
         if self.config.source == "quest":
             token = self.source.token  # type: ignore[attr-defined]
             cfg = self.config.quest
@@ -153,6 +155,12 @@ class DexTeleopQuest(Teleoperator):
             self.source.disconnect()
             self.source = self._make_source()
             self.source.connect()
+        if self.source is not None:
+            self.quality.reset(self.source.counters())
+
+    def tracking_quality(self) -> TrackingQuality:
+        """The episode's tracking quality counters (reset by :meth:`prepare_episode`)."""
+        return self.quality
 
     def on_episode_start(
         self, index: int, layout: dict[str, NDArray[np.float64]] | None = None
@@ -193,10 +201,17 @@ class DexTeleopQuest(Teleoperator):
         now = self._now()
         frame = self.source.read()
         live = frame is not None and self.config.source == "quest"
+        stale = False
         if live and time.monotonic() - frame.t_monotonic > self.config.max_frame_age_s:
             # Late over Wi-Fi: drop it rather than replay a burst of old motion.
             self.stale_frames += 1
+            stale = True
             frame = None
+        if self.source.stream_epoch != self._epoch:
+            # A new page, owner, seek or a gap in seq: ramp from the held command to the
+            # new stream's pose instead of jumping (as when tracking returns).
+            self._epoch = self.source.stream_epoch
+            self._tracked = dict.fromkeys(SIDES, False)
         events = [e.kind for e in self.source.poll_events()]
         if self.config.engage == "gesture":
             if "start" in events:
@@ -225,6 +240,15 @@ class DexTeleopQuest(Teleoperator):
             out = self.residual.compute(q_tele, q_meas, zeros, zeros)
         self._q_final = out.q_final
         latency = time.monotonic() - frame.t_monotonic if frame is not None else 0.0
+        if valid.any():
+            self._last_tracked = now
+        self.quality.tick(
+            tracked=now - self._last_tracked <= self.config.tracking_lost_s,
+            frame_used=frame is not None,
+            stale=stale,
+            latency_s=self._frame_latency(frame, now),
+            source_counters=self.source.counters(),
+        )
         self.last_step = TeleopStep(
             q_final=out.q_final.copy(),
             q_tele=q_tele,
@@ -262,8 +286,19 @@ class DexTeleopQuest(Teleoperator):
         self._frame_time = 0.0
         self.engaged = False
         self.ticks = 0
+        self._epoch = self.source.stream_epoch if self.source is not None else 0
+        self._last_tracked = -float("inf")
+        self.quality = TrackingQuality(1.0 / cfg.fps)
         if cfg.engage == "auto":
             self.engage()
+
+    def _frame_latency(self, frame: TrackingFrame | None, now: float) -> float | None:
+        """Arrival-to-command time of a used frame [s] (None for replay: recorded times)."""
+        if frame is None or self.config.source == "mcap":
+            return None
+        if self.config.source == "quest":
+            return time.monotonic() - frame.t_monotonic
+        return max(now - frame.t_monotonic, 0.0)
 
     def _now(self) -> float:
         # Simulated sources run on the control tick clock so that runs are reproducible.

@@ -303,7 +303,8 @@ class EpisodeWriter:
     def pending_frames(self) -> int:
         """Frames added to the episode in progress."""
         buf = self.dataset.writer.episode_buffer if self.dataset.writer else None
-        return int(buf["size"]) if buf else 0
+        # A buffer left half-built by a failed write (disk full) has no size yet.
+        return int(buf.get("size", 0)) if buf else 0
 
     @property
     def video_dropped_frames(self) -> int:
@@ -353,6 +354,9 @@ class EpisodeWriter:
         (self.root / JOURNAL).unlink()  # commit point
         shutil.rmtree(self.root / BACKUP_DIR, ignore_errors=True)
         if self._raw is not None:
+            quality = (extra or {}).get("tracking_quality")
+            if isinstance(quality, dict):
+                self._raw.log_quality(quality)
             self._raw.close()
             (self.root / mcap_relpath(index, partial=True)).rename(self.root / mcap_relpath(index))
             self._raw = None
@@ -380,15 +384,46 @@ class EpisodeWriter:
             self._raw = None
         return n
 
+    def set_aside_episode(self, why: str) -> str | None:
+        """Drop the episode in progress from the dataset but keep its MCAP in
+        ``raw/interrupted/``; returns that path (relative to the root), or None."""
+        self._require_open()
+        n = self.pending_frames
+        self.dataset.clear_episode_buffer()
+        kept = None
+        if self._raw is not None:
+            raw, self._raw = self._raw, None
+            try:
+                raw.close()
+            except Exception as e:  # a full disk: the chunks written so far stay readable
+                logger.warning("closing %s failed (%s); its chunks stay readable", raw.path, e)
+            if raw.path.is_file():
+                name = f"{raw.path.stem}_{int(time.time())}.mcap"
+                dest = self.root / RAW_DIR / "interrupted" / name
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                raw.path.rename(dest)
+                kept = str(dest.relative_to(self.root))
+        logger.warning(
+            "episode %d not saved (%s): %d frames discarded; raw streams kept in %s",
+            self.num_episodes,
+            why,
+            n,
+            kept,
+        )
+        return kept
+
     def close(self) -> None:
-        """Discard any unsaved frames and finalize the dataset (idempotent)."""
+        """Set aside any unsaved episode (MCAP kept) and finalize the dataset (idempotent)."""
         if self.closed:
             return
-        if self.pending_frames or self._raw is not None:
-            logger.info("closing with %d unsaved frames: discarded", self.pending_frames)
-            self.discard_episode()
-        self.dataset.finalize()
         self.closed = True
+        try:
+            if self.pending_frames or self._raw is not None:
+                self.closed = False
+                self.set_aside_episode("the session ended before it was saved")
+                self.closed = True
+        finally:
+            self.dataset.finalize()
 
     # ---------------------------------------------------------------- helpers
     def _reopen(self) -> LeRobotDataset:

@@ -8,10 +8,16 @@ the dataset schema.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import errno
 import json
 import logging
+import shutil
+import signal
 import sys
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +29,7 @@ from dexteleop.collector.record.record_loop import RecordLoop, RecordSummary
 from dexteleop.collector.record.status_line import StatusLine
 from dexteleop.datasets.dataset_schema import DatasetSchema
 from dexteleop.datasets.episode_writer import EpisodeWriter, SavedEpisode
-from dexteleop.errors import ConfigError, DexTeleopError
+from dexteleop.errors import ConfigError, DexTeleopError, RecordingError
 
 logger = logging.getLogger(__name__)
 
@@ -47,10 +53,84 @@ def _force_window(teleop: Any) -> tuple[float, float]:
     return r.f_min, r.f_max
 
 
+def _disk_error(e: OSError, root: Path) -> RecordingError:
+    """A disk error that names the cause (``ENOSPC``...) and the file."""
+    name = errno.errorcode.get(e.errno or 0, "E?")
+    where = e.filename or root
+    return RecordingError(
+        f"disk error {name} ({e.strerror or e}) writing {str(where)!r}; committed episodes "
+        f"in {str(root)!r} are kept (continue with --resume=true once there is room)"
+    )
+
+
+def _episode_bytes(cfg: DexTeleopRecordConfig) -> float:
+    """Rough size of one episode on disk [B]: video, parquet and MCAP per frame."""
+    frames = cfg.dataset.episode_time_s * cfg.dataset.fps
+    cams = getattr(cfg.robot, "cameras", {}) or {}
+    # h264 at the recorder's preset: about a tenth of a byte per pixel; MCAP ~16 kB/tick.
+    video = sum(0.1 * getattr(c, "width", 640) * getattr(c, "height", 480) for c in cams.values())
+    return frames * (video + 16e3 + 2e3)
+
+
+def _check_free_space(cfg: DexTeleopRecordConfig, root: Path) -> None:
+    need = _episode_bytes(cfg) * cfg.dataset.num_episodes
+    probe = root
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    free = shutil.disk_usage(probe).free
+    if free < need:
+        print(
+            f"WARNING disk: {free / 1e6:.0f} MB free at {str(probe)!r} but "
+            f"{cfg.dataset.num_episodes} episodes of {cfg.dataset.episode_time_s:g} s need about "
+            f"{need / 1e6:.0f} MB; recording stops with a disk error when it runs out",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
+@contextlib.contextmanager
+def _ctrl_c_ends_session(control: EpisodeControl) -> Iterator[None]:
+    """First Ctrl-C (SIGINT) or SIGTERM: end the session like Esc; a second one aborts."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    hits = [0]
+
+    def handler(signum: int, frame: Any) -> None:
+        hits[0] += 1
+        if hits[0] > 1:
+            raise KeyboardInterrupt
+        print(
+            f"\n{signal.Signals(signum).name}: ending the session (the running episode is "
+            "saved if it has frames; press Ctrl-C again to abort)",
+            file=sys.stderr,
+            flush=True,
+        )
+        control.request("quit", "signal")
+
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
 def record(
     cfg: DexTeleopRecordConfig, robot: Any | None = None, teleop: Any | None = None
 ) -> RecordSummary:
     """Run a recording session; ``robot``/``teleop`` override the configs (tests, scripts)."""
+    control = EpisodeControl()
+    with _ctrl_c_ends_session(control):
+        try:
+            return _record(cfg, robot, teleop, control)
+        except OSError as e:
+            raise _disk_error(e, cfg.dataset.resolved_root()) from e
+
+
+def _record(
+    cfg: DexTeleopRecordConfig, robot: Any | None, teleop: Any | None, control: EpisodeControl
+) -> RecordSummary:
     from lerobot.robots import make_robot_from_config
     from lerobot.teleoperators import make_teleoperator_from_config
 
@@ -70,6 +150,7 @@ def record(
         task = _task_text(cfg, robot)
         window = _force_window(teleop)
         schema = DatasetSchema.from_robot_config(cfg.robot)
+        _check_free_space(cfg, root)
         writer = EpisodeWriter(
             cfg.dataset.repo_id,
             root,
@@ -100,7 +181,6 @@ def record(
             viewer = RerunView(
                 rec, cams, window, image_every=cfg.display_image_every, fps=cfg.dataset.fps
             )
-        control = EpisodeControl()
         if cfg.keyboard:
             listener = start_keyboard(control)
         loop = RecordLoop(
@@ -115,6 +195,7 @@ def record(
             viewer=viewer,
             control=control,
             status=StatusLine(enabled=cfg.status_line),
+            save_untracked=cfg.save_untracked_episodes,
         )
 
         def announce(saved: SavedEpisode) -> None:
@@ -126,26 +207,47 @@ def record(
                 if stages
                 else ""
             )
+            q = saved.extra.get("tracking_quality") or {}
+            tracked = (
+                f" ; tracked {100 * q['tracked_fraction']:.0f}%"
+                + (f" WARNING {', '.join(q['warnings'])}" if q.get("warnings") else "")
+                if q
+                else ""
+            )
             print(
                 f"saved episode {saved.episode_index} ({saved.length} frames, "
-                f"{saved.save_time_s:.2f} s) -> {root} ; MCAP {root / saved.mcap}{reached}",
+                f"{saved.save_time_s:.2f} s) -> {root} ; MCAP {root / saved.mcap}{reached}"
+                f"{tracked}",
                 flush=True,
             )
 
         loop.on_saved = announce
         summary = loop.run()
     finally:
+        # Each clean-up step runs even when another fails, and none hides the error that
+        # ended the session (a full disk must not surface as a clean-up KeyError).
+        steps = []
         if listener is not None:
-            listener.stop()
+            steps.append(listener.stop)
         if writer is not None:
-            writer.close()
+            steps.append(writer.close)
         if rec is not None:
-            rec.flush()
-            rec.disconnect()  # closes the file sink, writing the .rrd footer
+            steps += [rec.flush, rec.disconnect]  # closes the file sink (.rrd footer)
         if teleop.is_connected:
-            teleop.disconnect()
+            steps.append(teleop.disconnect)
         if robot.is_connected:
-            robot.disconnect()
+            steps.append(robot.disconnect)
+        for step in steps:
+            try:
+                step()
+            except Exception as e:
+                logger.warning("clean-up %s failed: %s: %s", step.__qualname__, type(e).__name__, e)
+    stopped = " (stopped early)" if summary.stopped_early else ""
+    print(
+        f"session{stopped}: {len(summary.saved)} episodes saved, {summary.rerecorded} "
+        f"re-recorded, {len(summary.set_aside)} set aside (raw streams kept: "
+        f"{', '.join(summary.set_aside) or 'none'})"
+    )
     print(
         f"dataset: {root.resolve()} ({writer.num_episodes} episodes; "
         f"load with LeRobotDataset({cfg.dataset.repo_id!r}, root={str(root)!r}))"
@@ -187,6 +289,9 @@ def main() -> None:
     except DexTeleopError as e:
         print(f"dexteleop-record: {e}", file=sys.stderr)
         raise SystemExit(2) from None
+    except KeyboardInterrupt:
+        print("dexteleop-record: aborted by a second Ctrl-C", file=sys.stderr)
+        raise SystemExit(130) from None
     saved = [dataclasses.asdict(s) for s in summary.saved]
     logger.info("session: %s", json.dumps({"saved": saved, "rerecorded": summary.rerecorded}))
 

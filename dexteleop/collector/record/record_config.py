@@ -77,6 +77,8 @@ class DexTeleopRecordConfig:
         display_image_every: log camera images every n-th tick (images dominate the cost).
         keyboard: read keys (right/n next, left/r re-record, esc/q stop) when a TTY exists.
         status_line: print the live status line.
+        save_untracked_episodes: save episodes in which no tick had a tracked hand (by
+            default they are set aside: MCAP kept in ``raw/interrupted/``, not in the dataset).
     """
 
     robot: RobotConfig = field(default_factory=DexTeleopBimanualConfig)
@@ -90,6 +92,7 @@ class DexTeleopRecordConfig:
     display_image_every: int = 3
     keyboard: bool = True
     status_line: bool = True
+    save_untracked_episodes: bool = False
 
     def __post_init__(self) -> None:
         d = self.dataset

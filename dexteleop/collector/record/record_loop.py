@@ -19,6 +19,7 @@ and re-anchors the schedule instead of bursting to catch up.
 from __future__ import annotations
 
 import logging
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -59,6 +60,7 @@ class RecordSummary:
 
     saved: list[SavedEpisode] = field(default_factory=list)
     rerecorded: int = 0
+    set_aside: list[str] = field(default_factory=list)  # MCAPs of episodes not saved
     stopped_early: bool = False
     episodes: list[PhaseResult] = field(default_factory=list)
 
@@ -80,6 +82,8 @@ class RecordLoop:
         control: episode control (keyboard listener and gestures feed it).
         status: live status line.
         clock, sleep: time source [s] and sleep, replaceable in tests.
+        save_untracked: save an episode in which no tick had a tracked hand (otherwise it
+            is set aside: not in the dataset, its MCAP in ``raw/interrupted/``).
     """
 
     def __init__(
@@ -98,6 +102,7 @@ class RecordLoop:
         status: StatusLine | None = None,
         clock: Callable[[], float] = time.perf_counter,
         sleep: Callable[[float], None] = time.sleep,
+        save_untracked: bool = False,
     ) -> None:
         self.robot = robot
         self.teleop = teleop
@@ -115,12 +120,15 @@ class RecordLoop:
         self.sleep = sleep
         self.on_saved: Callable[[SavedEpisode], None] | None = None
         self._fault: str | None = None
+        self.save_untracked = save_untracked
+        self._first_index = 0
 
     # ----------------------------------------------------------------- session
     def run(self) -> RecordSummary:
         """Record ``num_episodes`` episodes (fewer if stopped); returns the summary."""
         summary = RecordSummary()
         done = self.writer.num_episodes if self.writer is not None else 0
+        self._first_index = done
         target = done + self.num_episodes
         first = True
         while done < target:
@@ -138,6 +146,8 @@ class RecordLoop:
                     n = self.writer.discard_episode()
                     logger.info("episode %d re-recorded: %d frames discarded", done, n)
                     summary.rerecorded += 1
+                elif self.writer.pending_frames and self._untracked_set_aside(done, summary):
+                    done += 1
                 elif self.writer.pending_frames:
                     extra: dict[str, Any] = {
                         "dropped_frames": result.dropped,
@@ -148,6 +158,9 @@ class RecordLoop:
                         # Marked: the operator sees which episodes had a fault-paused span.
                         extra["hardware_faults"] = result.faults
                         extra["paused_ticks"] = result.paused_ticks
+                    quality = self._quality()
+                    if quality is not None:
+                        extra["tracking_quality"] = quality.summary()
                     # Simulated robots add the task's trial physics and the stages reached.
                     meta_fn = getattr(self.robot, "episode_metadata", None)
                     if callable(meta_fn):
@@ -169,6 +182,28 @@ class RecordLoop:
                     break
         self.status_line.end_line()
         return summary
+
+    def _quality(self) -> Any | None:
+        fn = getattr(self.teleop, "tracking_quality", None)
+        return fn() if callable(fn) else None
+
+    def _untracked_set_aside(self, index: int, summary: RecordSummary) -> bool:
+        """Set the episode aside when no tick had a tracked hand (unless allowed)."""
+        q = self._quality()
+        if q is None or self.save_untracked or q.tracked_ticks > 0:
+            return False
+        assert self.writer is not None
+        kept = self.writer.set_aside_episode("no tracked frame")
+        self.status_line.end_line()
+        print(
+            f"episode {index} NOT saved: not one tick had a tracked hand "
+            f"({q.status_text()}); raw streams kept in {kept}; pass "
+            "--save_untracked_episodes=true to keep such episodes",
+            file=sys.stderr,
+            flush=True,
+        )
+        summary.set_aside.append(str(kept))
+        return True
 
     def _start_episode(self, index: int) -> None:
         self.control.new_phase()
@@ -192,10 +227,13 @@ class RecordLoop:
         res = PhaseResult()
         status = RecordStatus(
             phase="record" if record else "reset",
-            episode=episode,
+            episode=episode - self._first_index,
             num_episodes=self.num_episodes,
             duration_s=duration_s,
+            dataset_index=episode if self._first_index else None,
         )
+        quality = self._quality() if record else None
+        warned: set[str] = set()
         n_ticks = round(duration_s * self.fps)
         t_start = self.clock()
         deadline = t_start
@@ -231,6 +269,9 @@ class RecordLoop:
             )
             status.peak_force = res.peak_force
             status.latency_ms = 1e3 * (step.latency if step is not None else 0.0)
+            if quality is not None:
+                self._warn_live(quality, elapsed, warned)
+                status.quality = quality.status_text() if quality.degraded() else ""
             self.status_line.update(status)
         if record and self.writer is not None:
             res.dropped += self.writer.video_dropped_frames
@@ -238,6 +279,26 @@ class RecordLoop:
         status.dropped = res.dropped
         self.status_line.update(status, force=True)
         return res
+
+    def _warn_live(self, quality: Any, elapsed: float, warned: set[str]) -> None:
+        """Print each crossed quality threshold once per episode, as it happens."""
+        th = quality.thresholds
+        new: list[tuple[str, str]] = []
+        if elapsed >= th.no_frames_after_s and quality.source_delta().get("received", 0) == 0:
+            new.append(("none", f"the tracking source produced nothing for {elapsed:.1f} s"))
+        if elapsed >= 1.0 and quality.tracked_fraction < th.min_tracked_fraction:
+            new.append(
+                (
+                    "low",
+                    f"tracked {100 * quality.tracked_fraction:.0f}% of ticks "
+                    f"(< {100 * th.min_tracked_fraction:.0f}%)",
+                )
+            )
+        for key, text in new:
+            if key not in warned:
+                warned.add(key)
+                self.status_line.end_line()
+                print(f"WARNING tracking: {text}; {quality.status_text()}", file=sys.stderr)
 
     def tick(self, record: bool) -> tuple[TeleopStep | None, dict[str, Any]]:
         """One control tick; returns the teleop step and the observation."""

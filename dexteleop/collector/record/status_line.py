@@ -21,6 +21,9 @@ class RecordStatus:
         dropped: frames dropped in the episode (missed ticks + video encoder drops).
         peak_force: largest fingertip force magnitude in the episode [N].
         latency_ms: teleop end-to-end latency [ms].
+        dataset_index: the episode's index in the dataset when it differs from
+            ``episode`` (resumed sessions).
+        quality: tracking quality text, shown when tracking is degraded ("" hides it).
     """
 
     phase: str = "record"
@@ -32,13 +35,16 @@ class RecordStatus:
     dropped: int = 0
     peak_force: float = 0.0
     latency_ms: float = 0.0
+    dataset_index: int | None = None
+    quality: str = ""
 
     def format(self) -> str:
+        index = f" (#{self.dataset_index})" if self.dataset_index is not None else ""
         return (
-            f"[{self.phase:6s}] ep {self.episode + 1}/{self.num_episodes} "
+            f"[{self.phase:6s}] ep {self.episode + 1}/{self.num_episodes}{index} "
             f"{self.elapsed_s:5.1f}/{self.duration_s:.0f} s | {self.loop_hz:5.1f} Hz | "
             f"dropped {self.dropped} | peak {self.peak_force:5.2f} N | "
-            f"latency {self.latency_ms:5.1f} ms"
+            f"latency {self.latency_ms:5.1f} ms" + (f" | {self.quality}" if self.quality else "")
         )
 
 

@@ -26,7 +26,6 @@ CONTACT_GROUP_PRESETS: dict[str, ContactGroups] = {
 }
 
 
-
 class ContactEstimate(NamedTuple):
     """Contact state of the 10 fingertips at one tick.
 

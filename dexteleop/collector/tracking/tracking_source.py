@@ -31,6 +31,10 @@ REJECT_REASONS: tuple[str, ...] = (
 )
 
 
+# A jump in ``seq`` larger than this (about 3 s at 90 Hz) is a discontinuity.
+MAX_SEQ_GAP = 270
+
+
 @dataclass(frozen=True)
 class TrackingStatus:
     """A snapshot of a source's health.
@@ -120,6 +124,7 @@ class TrackingSource(ABC):
         self._latest: TrackingFrame | None = None
         self._events: list[EpisodeEvent] = []
         self._connected = False
+        self._epoch = 0
 
     # -- lifecycle -------------------------------------------------------------------
     def connect(self) -> None:
@@ -181,6 +186,20 @@ class TrackingSource(ABC):
                 age_s=self._watchdog.age(now),
             )
 
+    def counters(self) -> dict[str, int]:
+        """Cumulative counters since construction: ``received`` (frames and messages),
+        ``accepted``, ``rejected_<reason>``; sources add their own (``reconnects``...)."""
+        with self._lock:
+            rejected = {f"rejected_{k}": int(v) for k, v in self._rejected.items()}
+            accepted = self._accepted
+        return {"received": accepted + sum(rejected.values()), "accepted": accepted, **rejected}
+
+    @property
+    def stream_epoch(self) -> int:
+        """Bumped whenever the stream restarts (new connection or owner, seek, a jump in
+        ``seq``): the teleop then ramps instead of jumping to the new stream's pose."""
+        return self._epoch
+
     # -- for subclasses --------------------------------------------------------------
     def _now(self) -> float:
         return time.monotonic()
@@ -202,6 +221,8 @@ class TrackingSource(ABC):
             ):
                 self._rejected["out_of_order"] += 1
                 return False
+            if self._last_seq is not None and frame.seq - self._last_seq > MAX_SEQ_GAP:
+                self._epoch += 1  # frames went missing: a new stretch of motion
             self._last_seq, self._last_t = frame.seq, frame.t_monotonic
             self._accepted += 1
             self._latest = frame
@@ -217,3 +238,4 @@ class TrackingSource(ABC):
         with self._lock:
             self._last_seq = None
             self._last_t = None
+            self._epoch += 1

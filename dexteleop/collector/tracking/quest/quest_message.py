@@ -6,7 +6,11 @@ Page -> server:
 
 ``hello`` (once per connection)::
 
-    {"v": 1, "type": "hello", "agent": "<user agent>", "hand_tracking": true}
+    {"v": 1, "type": "hello", "agent": "<user agent>", "hand_tracking": true,
+     "client": "<id kept across reloads>", "takeover": false}
+
+One page owns the session (see :class:`QuestTrackingSource`); ``takeover: true`` asks to
+replace the owner.
 
 ``frame`` (every XR frame, up to 90 Hz)::
 
@@ -48,6 +52,9 @@ from dexteleop.robots.models.sharpa_wave_constants import SIDES, Side
 
 PROTOCOL_VERSION = 1
 DEFAULT_MAX_MESSAGE_BYTES = 64 * 1024
+# seq counts frames per page load (90 Hz: 2**31 is 276 days); larger is a page bug.
+MAX_SEQ = 2**31 - 1
+_MAX_INT_DIGITS = 18
 
 
 class QuestMessageError(TrackingError):
@@ -60,8 +67,13 @@ class QuestMessageError(TrackingError):
 
 @dataclass(frozen=True)
 class HelloMessage:
+    """``client`` identifies a page across reloads; ``takeover`` asks to become the
+    session's operator even while another page owns it."""
+
     agent: str
     hand_tracking: bool
+    client: str = ""
+    takeover: bool = False
 
 
 @dataclass(frozen=True)
@@ -147,7 +159,30 @@ def _parse_hand(obj: object, side: str) -> HandMessage | None:
 def parse_client_message(
     data: str | bytes, max_bytes: int = DEFAULT_MAX_MESSAGE_BYTES
 ) -> HelloMessage | FrameMessage:
-    """Parse one page -> server message; raises :class:`QuestMessageError` only."""
+    """Parse one page -> server message; raises :class:`QuestMessageError` only.
+
+    Every malformed input is a :class:`QuestMessageError` (with a counted reason), also
+    numbers out of float range, huge integers and nesting of any depth or kind.
+    """
+    try:
+        return _parse(data, max_bytes)
+    except QuestMessageError:
+        raise
+    except (OverflowError, ValueError, TypeError, AttributeError, RecursionError) as e:
+        raise QuestMessageError(
+            "malformed", f"unusable values ({type(e).__name__}: {str(e)[:80]})"
+        ) from None
+
+
+def _parse_int(text: str) -> int:
+    if len(text.lstrip("-")) > _MAX_INT_DIGITS:
+        raise QuestMessageError(
+            "malformed", f"an integer of {len(text)} digits; expected at most {_MAX_INT_DIGITS}"
+        )
+    return int(text)
+
+
+def _parse(data: str | bytes, max_bytes: int) -> HelloMessage | FrameMessage:
     if len(data) > max_bytes:
         raise QuestMessageError("oversized", f"message is {len(data)} bytes; limit {max_bytes}")
     if isinstance(data, (bytes, bytearray, memoryview)):
@@ -157,7 +192,7 @@ def parse_client_message(
             raise QuestMessageError("malformed", "binary message is not UTF-8 JSON") from None
     try:
         # parse_constant rejects NaN/Infinity literals, which JSON does not allow.
-        msg = json.loads(data, parse_constant=_reject_constant)
+        msg = json.loads(data, parse_constant=_reject_constant, parse_int=_parse_int)
     except QuestMessageError:
         raise
     except (ValueError, RecursionError) as e:
@@ -168,23 +203,29 @@ def parse_client_message(
         )
     if msg.get("v") != PROTOCOL_VERSION or isinstance(msg.get("v"), bool):
         raise QuestMessageError(
-            "malformed", f"protocol version is {msg.get('v')!r}; expected {PROTOCOL_VERSION}"
+            "malformed",
+            f"protocol version is {str(msg.get('v'))[:24]!r}; expected {PROTOCOL_VERSION}",
         )
     kind = msg.get("type")
     if kind == "hello":
-        agent = msg.get("agent", "")
+        agent, client = msg.get("agent", ""), msg.get("client", "")
         return HelloMessage(
-            agent if isinstance(agent, str) else "", bool(msg.get("hand_tracking", False))
+            agent[:200] if isinstance(agent, str) else "",
+            msg.get("hand_tracking") is True,
+            client[:64] if isinstance(client, str) else "",
+            msg.get("takeover") is True,
         )
     if kind != "frame":
         raise QuestMessageError(
-            "malformed", f"message type is {kind!r}; expected 'hello' or 'frame'"
+            "malformed", f"message type is {str(kind)[:40]!r}; expected 'hello' or 'frame'"
         )
     seq, t = msg.get("seq"), msg.get("t")
-    if not isinstance(seq, int) or isinstance(seq, bool) or seq < 0:
-        raise QuestMessageError("malformed", f"seq is {seq!r}; expected an integer >= 0")
+    if not isinstance(seq, int) or isinstance(seq, bool) or not 0 <= seq <= MAX_SEQ:
+        raise QuestMessageError(
+            "malformed", f"seq is {str(seq)[:24]}; expected an integer in [0, {MAX_SEQ}]"
+        )
     if not isinstance(t, (int, float)) or isinstance(t, bool):
-        raise QuestMessageError("malformed", f"t is {t!r}; expected a number (ms)")
+        raise QuestMessageError("malformed", f"t is {str(t)[:24]}; expected a number (ms)")
     if not math.isfinite(t):
         raise QuestMessageError("non_finite", "t is not finite")
     head = msg.get("head")

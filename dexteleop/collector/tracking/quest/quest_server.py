@@ -20,11 +20,13 @@ import logging
 import secrets
 import ssl
 import threading
+import time
 import urllib.parse
 from collections.abc import Callable
 from dataclasses import dataclass
 from http import HTTPStatus
 from pathlib import Path
+from typing import Any
 
 from websockets.asyncio.server import Server, ServerConnection, serve
 from websockets.datastructures import Headers
@@ -46,6 +48,14 @@ WS_PATH = "/ws"
 # Hard limit at the transport: larger frames close the connection (code 1009). Smaller
 # oversized messages are rejected and counted by the parser instead.
 TRANSPORT_MAX_BYTES = 1 << 20
+# Connections accepted but not yet past the token check (TLS and HTTP handshakes under
+# way); more are closed at accept, so that a flood cannot grow memory without bound.
+MAX_PENDING_CONNECTIONS = 64
+HANDSHAKE_TIMEOUT_S = 5.0
+
+
+class _ConnectionLimitError(Exception):
+    """Raised from the protocol factory: asyncio then closes the accepted socket."""
 
 
 @dataclass(frozen=True)
@@ -59,6 +69,8 @@ class QuestServerConfig:
             ``None`` disables it.
         token: session token; a random one is made when ``None``.
         cert_dir: where the self-signed certificate is kept (user config dir when ``None``).
+        max_pending: most connections in their TLS / HTTP handshake at once.
+        handshake_timeout_s: a connection not past the token check by then is closed [s].
     """
 
     host: str = "0.0.0.0"
@@ -66,8 +78,16 @@ class QuestServerConfig:
     http_port: int | None = 8080
     token: str | None = None
     cert_dir: str | None = None
+    max_pending: int = MAX_PENDING_CONNECTIONS
+    handshake_timeout_s: float = HANDSHAKE_TIMEOUT_S
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.max_pending, int) and self.max_pending >= 1):
+            raise ConfigError(f"max_pending is {self.max_pending!r}; expected an integer >= 1")
+        if not self.handshake_timeout_s > 0:
+            raise ConfigError(
+                f"handshake_timeout_s is {self.handshake_timeout_s!r}; expected > 0 s"
+            )
         if self.https_port is None and self.http_port is None:
             raise ConfigError("https_port and http_port are both None; enable at least one")
         for name in ("https_port", "http_port"):
@@ -109,7 +129,10 @@ class QuestServer:
         self._tasks: set[asyncio.Future] = set()
         self._next_id = 0
         self.refused = 0
+        self.refused_pending = 0  # closed at accept: too many handshakes under way
         self.oversized_closes = 0
+        self.closes = 0
+        self._pending: dict[int, float] = {}  # id(connection) -> accept time (monotonic)
         self.https_port: int | None = None
         self.http_port: int | None = None
         self._pages = {k: (STATIC_DIR / f).read_bytes() for k, (f, _) in _STATIC_FILES.items()}
@@ -152,13 +175,48 @@ class QuestServer:
         self._thread.join(timeout=5)
         self._thread = None
 
+    def _pending_count(self, now: float) -> int:
+        # Handshakes end by the timeout at the latest (TLS or HTTP), so older entries are
+        # connections whose end asyncio never reported to the protocol.
+        horizon = self.config.handshake_timeout_s + 1.0
+        for k in [k for k, t in self._pending.items() if now - t > horizon]:
+            del self._pending[k]
+        return len(self._pending)
+
+    def _connection_class(self) -> type[ServerConnection]:
+        server = self
+
+        class LimitedConnection(ServerConnection):
+            # Constructed at TCP accept, before any TLS or HTTP byte is read.
+            def __init__(self, *args: Any, **kwargs: Any) -> None:
+                now = time.monotonic()
+                if server._pending_count(now) >= server.config.max_pending:
+                    server.refused_pending += 1
+                    raise _ConnectionLimitError
+                super().__init__(*args, **kwargs)
+                server._pending[id(self)] = now
+
+            def connection_lost(self, exc: Exception | None) -> None:
+                server._pending.pop(id(self), None)
+                super().connection_lost(exc)
+
+        return LimitedConnection
+
+    def _loop_exception(self, loop: asyncio.AbstractEventLoop, context: dict[str, Any]) -> None:
+        if isinstance(context.get("exception"), _ConnectionLimitError):
+            return  # counted in refused_pending; the socket is already closed
+        loop.default_exception_handler(context)
+
     async def _bind(self) -> None:
+        asyncio.get_running_loop().set_exception_handler(self._loop_exception)
         kw = dict(
             process_request=self._process_request,
             max_size=TRANSPORT_MAX_BYTES,
             compression=None,  # per-message deflate costs latency for small JSON frames
             ping_interval=5,
             ping_timeout=10,
+            open_timeout=self.config.handshake_timeout_s,
+            create_connection=self._connection_class(),
         )
         if self.config.https_port is not None:
             cert, key = ensure_certificate(self.config.cert_dir)
@@ -185,6 +243,7 @@ class QuestServer:
         return hmac.compare_digest(got.encode(), self.token.encode())
 
     def _process_request(self, connection: ServerConnection, request: Request) -> Response | None:
+        self._pending.pop(id(connection), None)  # past the handshake: not pending any more
         url = urllib.parse.urlsplit(request.path)
         if url.path == WS_PATH:
             if not self._token_ok(url.query):
@@ -208,12 +267,33 @@ class QuestServer:
                     self._on_message(data, cid)
                 except Exception:  # a callback bug must not kill the connection
                     log.exception("quest message callback failed")
-        except ConnectionClosed as e:
-            if (e.rcvd is not None and e.rcvd.code == 1009) or (e.sent and e.sent.code == 1009):
-                self.oversized_closes += 1
+        except ConnectionClosed:
+            pass
         finally:
+            # The close frame is known whether the loop ended quietly or by an exception.
+            codes = {f.code for f in (ws.protocol.close_rcvd, ws.protocol.close_sent) if f}
+            self.closes += 1
+            if 1009 in codes:
+                self.oversized_closes += 1
             self._clients.pop(cid, None)
             self._on_disconnect(cid)
+
+    def send_to(self, cid: int, data: str | bytes) -> None:
+        """Send to one page (any thread)."""
+        ws, loop = self._clients.get(cid), self._loop
+        if ws is not None and loop is not None:
+            loop.call_soon_threadsafe(lambda: self._spawn(_safe_send(ws, data)))
+
+    def close_client(self, cid: int, code: int, reason: str) -> None:
+        """Close one page's connection after what was sent to it (any thread)."""
+        ws, loop = self._clients.get(cid), self._loop
+        if ws is not None and loop is not None:
+            loop.call_soon_threadsafe(lambda: self._spawn(ws.close(code, reason[:120])))
+
+    def _spawn(self, coro: Any) -> None:
+        task = asyncio.ensure_future(coro)
+        self._tasks.add(task)
+        task.add_done_callback(self._tasks.discard)
 
     @property
     def num_clients(self) -> int:
