@@ -37,6 +37,10 @@ from dexteleop.collector.tracking.quest.self_signed_cert import ensure_certifica
 from dexteleop.errors import ConfigError, TrackingError
 
 log = logging.getLogger(__name__)
+# Failed handshakes (scanners, floods, evicted half-open sockets) are counted, not logged
+# with a traceback each.
+_ws_log = logging.getLogger(__name__ + ".websockets")
+_ws_log.setLevel(logging.CRITICAL)
 
 STATIC_DIR = Path(__file__).parent / "static"
 _STATIC_FILES = {
@@ -49,7 +53,8 @@ WS_PATH = "/ws"
 # oversized messages are rejected and counted by the parser instead.
 TRANSPORT_MAX_BYTES = 1 << 20
 # Connections accepted but not yet past the token check (TLS and HTTP handshakes under
-# way); more are closed at accept, so that a flood cannot grow memory without bound.
+# way). Beyond this the oldest plain-HTTP one is closed (so a real page still gets in),
+# or the new one when all are TLS handshakes: a flood cannot grow memory without bound.
 MAX_PENDING_CONNECTIONS = 64
 HANDSHAKE_TIMEOUT_S = 5.0
 
@@ -132,7 +137,9 @@ class QuestServer:
         self.refused_pending = 0  # closed at accept: too many handshakes under way
         self.oversized_closes = 0
         self.closes = 0
-        self._pending: dict[int, float] = {}  # id(connection) -> accept time (monotonic)
+        self.evicted_pending = 0  # oldest handshakes closed to make room for a new one
+        # id(connection) -> (accept time (monotonic), connection)
+        self._pending: dict[int, tuple[float, ServerConnection]] = {}
         self.https_port: int | None = None
         self.http_port: int | None = None
         self._pages = {k: (STATIC_DIR / f).read_bytes() for k, (f, _) in _STATIC_FILES.items()}
@@ -179,9 +186,23 @@ class QuestServer:
         # Handshakes end by the timeout at the latest (TLS or HTTP), so older entries are
         # connections whose end asyncio never reported to the protocol.
         horizon = self.config.handshake_timeout_s + 1.0
-        for k in [k for k, t in self._pending.items() if now - t > horizon]:
+        for k in [k for k, (t, _) in self._pending.items() if now - t > horizon]:
             del self._pending[k]
         return len(self._pending)
+
+    def _make_room(self, now: float) -> bool:
+        """Free a pending slot: close the oldest handshake whose socket is reachable
+        (plain HTTP; a TLS handshake is not, until it completes or times out)."""
+        if self._pending_count(now) < self.config.max_pending:
+            return True
+        for k, (_, conn) in sorted(self._pending.items(), key=lambda kv: kv[1][0]):
+            transport = getattr(conn, "transport", None)
+            if transport is not None:
+                transport.abort()
+                del self._pending[k]
+                self.evicted_pending += 1
+                return True
+        return False
 
     def _connection_class(self) -> type[ServerConnection]:
         server = self
@@ -190,11 +211,11 @@ class QuestServer:
             # Constructed at TCP accept, before any TLS or HTTP byte is read.
             def __init__(self, *args: Any, **kwargs: Any) -> None:
                 now = time.monotonic()
-                if server._pending_count(now) >= server.config.max_pending:
+                if not server._make_room(now):
                     server.refused_pending += 1
                     raise _ConnectionLimitError
                 super().__init__(*args, **kwargs)
-                server._pending[id(self)] = now
+                server._pending[id(self)] = (now, self)
 
             def connection_lost(self, exc: Exception | None) -> None:
                 server._pending.pop(id(self), None)
@@ -216,6 +237,7 @@ class QuestServer:
             ping_interval=5,
             ping_timeout=10,
             open_timeout=self.config.handshake_timeout_s,
+            logger=_ws_log,
             create_connection=self._connection_class(),
         )
         if self.config.https_port is not None:

@@ -82,7 +82,9 @@ def test_bad_input_is_counted_and_never_breaks_the_stream(source, frames):
 
 def test_tracking_lost_after_timeout_and_recovered(source, frames):
     url = f"ws://127.0.0.1:{source.server.http_port}/ws?token={source.token}"
+    hello = json.dumps({"v": 1, "type": "hello", "client": "tab-1"})
     with ws_client.connect(url) as ws:
+        ws.send(hello)
         ws.send(encode_frame_message(frames[0]))
         assert _wait(lambda: source.status().frames_accepted == 1)
         assert not source.status().lost
@@ -91,8 +93,9 @@ def test_tracking_lost_after_timeout_and_recovered(source, frames):
         assert _wait(lambda: not source.status().lost)
     st = source.status()
     assert st.lost_count >= 1 and st.recovered_count == 1
-    # A new connection (page reload) may restart seq from 0.
+    # The same page reloaded (same client id) keeps the session and restarts seq from 0.
     with ws_client.connect(url) as ws:
+        ws.send(hello)
         ws.send(encode_frame_message(frames[0]))
         assert _wait(lambda: source.status().frames_accepted == 3)
 

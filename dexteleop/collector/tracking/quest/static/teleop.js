@@ -29,6 +29,15 @@
   // ---------------------------------------------------------------- WebSocket
   let ws = null;
   let retryMs = 500;
+  let takeover = new URLSearchParams(location.search).get("takeover") === "1";
+  function clientId() {
+    let id = sessionStorage.getItem("dexteleop_client");
+    if (!id) {
+      id = Math.random().toString(36).slice(2) + Date.now().toString(36);
+      sessionStorage.setItem("dexteleop_client", id);
+    }
+    return id;
+  }
   function connect() {
     const proto = location.protocol === "https:" ? "wss:" : "ws:";
     const sock = new WebSocket(proto + "//" + location.host + "/ws?token=" + encodeURIComponent(token));
@@ -36,8 +45,11 @@
     let opened = false;
     sock.onopen = () => {
       opened = true; ws = sock; retryMs = 500; stats.connected = true; stats.refused = false; stats.connects++;
+      // One operator per session: the id survives reloads of this tab (not other tabs);
+      // ?takeover=1 asks to replace the page that owns the session.
       sock.send(JSON.stringify({ v: PROTOCOL_VERSION, type: "hello", agent: navigator.userAgent,
-        hand_tracking: true }));
+        hand_tracking: true, client: clientId(), takeover: takeover }));
+      takeover = false;
       showStatus();
     };
     sock.onmessage = (ev) => {
@@ -53,9 +65,11 @@
           .catch((e) => { stats.lastError = String(e); });
       }
     };
-    sock.onclose = () => {
+    sock.onclose = (ev) => {
       if (ws === sock) ws = null;
       stats.connected = false;
+      // 1008: the server refused this page (another operator owns the session).
+      if (ev && ev.code === 1008) { stats.refused = true; stats.lastError = ev.reason || "refused"; }
       // A refused handshake never opens; keep retrying slowly in case the server restarts.
       if (!opened) stats.refused = true;
       showStatus();
@@ -66,7 +80,8 @@
 
   function showStatus() {
     statusEl.textContent =
-      (stats.connected ? "server: connected" : stats.refused ? "server: refused (check the token URL)" : "server: connecting...") +
+      (stats.connected ? "server: connected" : stats.refused ? "server: refused (" + (stats.lastError || "check the token URL") + ")" : "server: connecting...") +
+      (stats.feedback && stats.feedback.message ? "\n" + stats.feedback.message : "") +
       "\nframes sent: " + stats.sent + (xrSession ? "\nXR session running" : "");
   }
 
