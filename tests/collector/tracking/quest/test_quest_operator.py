@@ -164,13 +164,6 @@ def test_oversized_close_is_counted(source, frames):
     assert source.counters()["closes_total"] == 1
 
 
-def _rss_kb() -> int:
-    for line in open("/proc/self/status"):
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1])
-    return 0
-
-
 def test_half_open_connections_are_capped_and_a_real_page_gets_in(tmp_path, frames):
     src = _source(tmp_path, max_pending=16, handshake_timeout_s=2.0)
     try:
