@@ -66,6 +66,10 @@ class DexTeleopQuest(Teleoperator):
     config_class = DexTeleopQuestConfig
     name = "dexteleop_quest"
 
+    def __str__(self) -> str:
+        # LeRobot's default reads "None <Class>" when no --robot.id / --teleop.id is given.
+        return self.__class__.__name__ + (f" {self.id!r}" if self.id else "")
+
     def __init__(self, config: DexTeleopQuestConfig, source: TrackingSource | None = None) -> None:
         """``source`` overrides ``config.source`` with a ready tracking source object."""
         super().__init__(config)

@@ -143,12 +143,10 @@ class ResidualConfig:
         """Raise :class:`ConfigError` naming the offending field, value and valid range."""
         if self.method not in RESIDUAL_METHODS:
             raise ConfigError(
-                f"residual method {self.method!r} is unknown; valid: {', '.join(RESIDUAL_METHODS)}"
+                f"method {self.method!r} is unknown; valid: {', '.join(RESIDUAL_METHODS)}"
             )
         if self.solver not in QP_SOLVERS:
-            raise ConfigError(
-                f"QP solver {self.solver!r} is unknown; valid: {', '.join(QP_SOLVERS)}"
-            )
+            raise ConfigError(f"solver {self.solver!r} is unknown; valid: {', '.join(QP_SOLVERS)}")
         if self.contact_groups not in CONTACT_GROUPINGS:
             raise ConfigError(
                 f"contact_groups {self.contact_groups!r} is unknown; "

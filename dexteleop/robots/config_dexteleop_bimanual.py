@@ -12,6 +12,9 @@ from dexteleop.robots.drivers.real_backend_config import RealBackendConfig
 from dexteleop.robots.models.bimanual_constants import CAMERA_NAMES
 from dexteleop.robots.safety.safety_config import SafetyConfig
 
+# Largest camera side the offscreen renderer is sized for (EGL and OSMesa handle it).
+MAX_CAMERA_SIZE = 4096
+
 BACKENDS = ("sim", "real")
 HAND_MODELS = ("builtin", "vendor")
 
@@ -109,9 +112,16 @@ class DexTeleopBimanualConfig(RobotConfig):
                 f"robot.cameras has unknown camera(s) {unknown}; expected names from {CAMERA_NAMES}"
             )
         for name, cam in self.cameras.items():
-            if cam.width <= 0 or cam.height <= 0:
+            w, h = cam.width, cam.height
+            if not (
+                isinstance(w, int)
+                and isinstance(h, int)
+                and 0 < w <= MAX_CAMERA_SIZE
+                and 0 < h <= MAX_CAMERA_SIZE
+            ):
                 raise ConfigError(
-                    f"camera {name!r} has size {cam.width}x{cam.height}; expected > 0"
+                    f"robot.cameras.{name} has size {w}x{h}; expected width and height in "
+                    f"1..{MAX_CAMERA_SIZE} px"
                 )
         self.safety.validate()
         if self.backend == "real":

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import logging
 import math
+import numbers
 import time
 from collections.abc import Callable
 from functools import cached_property
@@ -78,6 +79,10 @@ class DexTeleopBimanual(Robot):
 
     config_class = DexTeleopBimanualConfig
     name = "dexteleop_bimanual"
+
+    def __str__(self) -> str:
+        # LeRobot's default reads "None <Class>" when no --robot.id / --teleop.id is given.
+        return self.__class__.__name__ + (f" {self.id!r}" if self.id else "")
 
     def __init__(
         self,
@@ -420,10 +425,15 @@ class DexTeleopBimanual(Robot):
                 f"({len(missing)} in all), unknown {unknown[:5]}; expected the {NUM_JOINTS} keys "
                 f"'<joint>.pos' such as {JOINT_KEYS[0]!r}"
             )
-        try:
-            q = np.array([float(action[k]) for k in JOINT_KEYS])
-        except (TypeError, ValueError) as exc:
-            raise ActionError(f"action values must be numbers: {exc}") from None
+        values = [_real_number(action[k]) for k in JOINT_KEYS]
+        wrong = [(k, action[k]) for k, v in zip(JOINT_KEYS, values, strict=True) if v is None]
+        if wrong:
+            shown = ", ".join(f"{k}={v!r:.40} ({type(v).__name__})" for k, v in wrong[:5])
+            raise ActionError(
+                f"action values must be real numbers (int or float, not str or bool); got "
+                f"{shown}{' ...' if len(wrong) > 5 else ''} ({len(wrong)} in all); nothing was sent"
+            )
+        q = np.array(values, dtype=float)
         bad = [JOINT_KEYS[i] for i in np.flatnonzero(~np.isfinite(q))]
         if bad:
             raise ActionError(f"action has non-finite values for {bad}; nothing was sent")
@@ -453,3 +463,19 @@ def _ask_terminal(question: str) -> bool:
         return input(question).strip().lower() in ("y", "yes")
     except EOFError:
         return False
+
+
+def _real_number(v: Any) -> float | None:
+    """``v`` as a float when it is a real number (numpy and 0-d tensors too), else None.
+
+    Strings (``"0.5"``) and bools are refused: ``float()`` would accept both silently."""
+    if isinstance(v, (bool, np.bool_)):
+        return None
+    if isinstance(v, numbers.Real):
+        return float(v)
+    item, shape = getattr(v, "item", None), getattr(v, "shape", None)
+    if callable(item) and shape is not None and len(shape) == 0:
+        x = item()
+        if isinstance(x, (int, float)) and not isinstance(x, bool):
+            return float(x)
+    return None

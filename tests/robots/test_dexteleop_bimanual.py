@@ -102,7 +102,11 @@ def test_send_action_clamps_limits_and_slew(robot: DexTeleopBimanual) -> None:
         (lambda a: a.pop("left_wrist_1.pos"), "missing \\['left_wrist_1.pos'\\]"),
         (lambda a: a.__setitem__("left_wrist_9.pos", 0.0), "unknown \\['left_wrist_9.pos'\\]"),
         (lambda a: a.__setitem__("right_thumb_IP.pos", float("nan")), "non-finite.*right_thumb_IP"),
-        (lambda a: a.__setitem__("right_thumb_IP.pos", "open"), "must be numbers"),
+        (lambda a: a.__setitem__("right_thumb_IP.pos", "open"), "must be real numbers"),
+        # float() accepts these silently; a real number is required.
+        (lambda a: a.__setitem__("right_thumb_IP.pos", "0.5"), "right_thumb_IP.pos='0.5' \\(str"),
+        (lambda a: a.__setitem__("left_elbow.pos", " 1e-3 "), "left_elbow.pos=' 1e-3 '"),
+        (lambda a: a.__setitem__("left_elbow.pos", True), "left_elbow.pos=True \\(bool"),
     ],
 )
 def test_bad_actions_are_rejected_and_nothing_is_sent(robot, mutate, message) -> None:
@@ -115,6 +119,13 @@ def test_bad_actions_are_rejected_and_nothing_is_sent(robot, mutate, message) ->
         robot.send_action(action)
     np.testing.assert_array_equal(robot.sim.joint_targets(), before)
     assert robot.sim.time == t0
+
+
+def test_not_connected_error_names_the_robot_not_none() -> None:
+    r = DexTeleopBimanual(DexTeleopBimanualConfig(cameras={}))
+    with pytest.raises(DeviceNotConnectedError) as e:
+        r.get_observation()
+    assert str(e.value).startswith("DexTeleopBimanual is not connected")
 
 
 def test_bad_config_is_rejected() -> None:

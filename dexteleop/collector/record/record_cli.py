@@ -13,6 +13,7 @@ import dataclasses
 import errno
 import json
 import logging
+import re
 import shutil
 import signal
 import sys
@@ -278,12 +279,67 @@ _record_cli.__annotations__["cfg"] = DexTeleopRecordConfig
 _record_cli = parser.wrap()(_record_cli)
 
 
+def flag_error_line(exc: BaseException, argv: list[str] | None = None) -> str | None:
+    """One line naming the flag, the value and what is allowed, from a draccus parse
+    error (its cause chain holds our :class:`ConfigError` or draccus' own reason)."""
+    from draccus.utils import DecodingError
+
+    path: list[str] = []
+    leaf: BaseException | None = None
+    e: BaseException | None = exc
+    for _ in range(50):
+        if e is None:
+            break
+        if isinstance(e, DecodingError):
+            if len(e.key_path) >= len(path):  # inner errors carry the full path
+                path = [str(k) for k in e.key_path]
+            leaf = e
+        if isinstance(e, ConfigError):
+            leaf = e
+            break
+        e = e.__cause__
+    if leaf is None:
+        return None
+    raw = leaf.message if isinstance(leaf, DecodingError) else str(leaf)
+    msg = raw.strip().splitlines()[-1].strip() if raw.strip() else type(leaf).__name__
+    msg = re.sub(r"^`[^`]*`: ", "", msg)
+    head = re.match(r"^[A-Za-z_]\w*", msg)
+    if head and msg[head.end() :][:1] in (" ", "="):
+        # The message starts with the field's name: name the full flag the user typed.
+        for arg in argv or []:
+            flag = arg[2:].split("=", 1)[0] if arg.startswith("--") else ""
+            if flag.split(".")[-1] == head.group(0) and flag != head.group(0):
+                return f"--{flag}{msg[head.end() :]}"
+    prefix = ".".join(path)
+    if not prefix or msg.startswith(prefix.split(".")[0] + "."):
+        return msg
+    return f"--{prefix}: {msg}"
+
+
+def _check_flags(argv: list[str]) -> None:
+    """Parse once up front so that a bad flag ends in one line, not a traceback."""
+    import draccus
+
+    try:
+        draccus.parse(DexTeleopRecordConfig, args=argv)
+    except SystemExit:
+        return  # argparse's own message (unknown flag, --help) was printed; LeRobot's pass too
+    except Exception as e:
+        line = flag_error_line(e, argv)
+        if line is None:
+            return
+        print(f"dexteleop-record: {line}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
 def main() -> None:
     """Entry point of ``dexteleop-record``."""
     from lerobot.utils.import_utils import register_third_party_plugins
 
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     register_third_party_plugins()
+    if not any(a.startswith(("--config_path", "--help", "-h")) for a in sys.argv[1:]):
+        _check_flags(sys.argv[1:])
     try:
         summary = _record_cli()
     except DexTeleopError as e:

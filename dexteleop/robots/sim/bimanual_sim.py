@@ -59,6 +59,12 @@ class BimanualSim:
         for name in self.camera_sizes:
             if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name) < 0:
                 raise ModelError(f"scene has no camera {name!r}")
+        if self.camera_sizes:
+            # The offscreen framebuffer is sized from the cameras, so any configured size
+            # (up to MAX_CAMERA_SIZE, checked in the robot config) renders.
+            g = model.vis.global_
+            g.offwidth = max(g.offwidth, *(w for w, _ in self.camera_sizes.values()))
+            g.offheight = max(g.offheight, *(h for _, h in self.camera_sizes.values()))
 
     @property
     def time(self) -> float:
