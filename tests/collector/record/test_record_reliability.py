@@ -136,7 +136,8 @@ def _untracked_mcap(path: Path) -> Path:
     s = ball_assembly_script((0.35, -0.1, 0.78), 0.03, (0.4, 0.15, 0.82))
     with McapStreamWriter(path) as w:
         for f in ScriptedOperator(s, seed=0).frames(2.0):
-            w.write_frame(f.replace(left=HandFrame.untracked("left"), right=HandFrame.untracked("right")))
+            off = {s: HandFrame.untracked(s) for s in ("left", "right")}
+            w.write_frame(f.replace(**off))
     return path
 
 
@@ -159,7 +160,8 @@ def test_an_episode_without_a_tracked_frame_is_set_aside_unless_asked(tmp_path):
     root2 = tmp_path / "ds2"
     done = _run(_args(root2, *common, "--save_untracked_episodes=true", teleop="dexteleop_quest"))
     assert done.returncode == 0, done.stderr[-3000:]
-    (row,) = [json.loads(x) for x in (root2 / "meta/dexteleop_episodes.jsonl").read_text().splitlines()]
+    rows = (root2 / "meta/dexteleop_episodes.jsonl").read_text().splitlines()
+    (row,) = [json.loads(x) for x in rows]
     q = row["extra"]["tracking_quality"]
     assert q["tracked_ticks"] == 0 and "no_tracked_frame" in q["warnings"]
     assert q["frames_received"] > 0 and q["ticks"] == 30
