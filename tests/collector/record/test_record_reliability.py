@@ -136,7 +136,7 @@ def _untracked_mcap(path: Path) -> Path:
     s = ball_assembly_script((0.35, -0.1, 0.78), 0.03, (0.4, 0.15, 0.82))
     with McapStreamWriter(path) as w:
         for f in ScriptedOperator(s, seed=0).frames(2.0):
-            off = {s: HandFrame.untracked(s) for s in ("left", "right")}
+            off = {side: HandFrame.untracked(side) for side in ("left", "right")}
             w.write_frame(f.replace(**off))
     return path
 
