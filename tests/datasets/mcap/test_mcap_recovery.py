@@ -158,3 +158,20 @@ def test_viz_of_a_damaged_mcap_logs_the_intact_chunks(tmp_path, frames, caplog):
     assert 0.8 * n_clean < out["logged"] < n_clean
     assert out["mcap_report"]["chunks_skipped"] == 1
     assert any("byte" in r.message and "skipped" in r.message for r in caplog.records)
+
+
+def test_viz_shows_the_episode_tracking_quality(tmp_path, frames, capsys):
+    import rerun.experimental as rrx
+
+    from dexteleop.datasets.raw_stream_logger import RawStreamLogger
+
+    raw = RawStreamLogger(tmp_path / "q.mcap")
+    quality = {"tracked_fraction": 0.42, "frames_received": 300, "warnings": ["low"]}
+    raw.log_quality(quality)
+    raw.close()
+    rrd = tmp_path / "q.rrd"
+    out = run(VizConfig(mcap=tmp_path / "q.mcap", save=rrd))
+    assert out["logged"] == 1
+    assert 'tracking quality: {"tracked_fraction": 0.42' in capsys.readouterr().out
+    paths = {str(p) for p in rrx.RrdReader(str(rrd)).store().schema().entity_paths()}
+    assert {"/quality/tracked_fraction", "/quality/frames_received", "/quality/summary"} <= paths
