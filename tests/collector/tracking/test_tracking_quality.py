@@ -70,7 +70,7 @@ def _hostile_page(url, frames, stop):
         try:
             with ws_client.connect(url, max_size=None) as ws:
                 ws.send(json.dumps({"v": 1, "type": "hello", "client": "buggy"}))
-                for k in range(40):
+                for _ in range(40):
                     if stop.is_set():
                         return
                     ws.send(encode_frame_message(frames[seq % len(frames)].replace(seq=seq)))

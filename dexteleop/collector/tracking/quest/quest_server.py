@@ -74,7 +74,7 @@ class QuestServerConfig:
             ``None`` disables it.
         token: session token; a random one is made when ``None``.
         cert_dir: where the self-signed certificate is kept (user config dir when ``None``).
-        max_pending: most connections in their TLS / HTTP handshake at once.
+        max_pending: most connections in their TLS / HTTP handshake at once, per port.
         handshake_timeout_s: a connection not past the token check by then is closed [s].
     """
 
@@ -139,7 +139,7 @@ class QuestServer:
         self.closes = 0
         self.evicted_pending = 0  # oldest handshakes closed to make room for a new one
         # id(connection) -> (accept time (monotonic), connection)
-        self._pending: dict[int, tuple[float, ServerConnection]] = {}
+        self._pending: dict[str, dict[int, tuple[float, ServerConnection]]] = {}
         self.https_port: int | None = None
         self.http_port: int | None = None
         self._pages = {k: (STATIC_DIR / f).read_bytes() for k, (f, _) in _STATIC_FILES.items()}
@@ -182,43 +182,51 @@ class QuestServer:
         self._thread.join(timeout=5)
         self._thread = None
 
-    def _pending_count(self, now: float) -> int:
+    def _pending_count(self, now: float, pool: str | None = None) -> int:
+        """Handshakes under way on one listener (``https``/``http``) or on all."""
         # Handshakes end by the timeout at the latest (TLS or HTTP), so older entries are
-        # connections whose end asyncio never reported to the protocol.
-        horizon = self.config.handshake_timeout_s + 1.0
-        for k in [k for k, (t, _) in self._pending.items() if now - t > horizon]:
-            del self._pending[k]
-        return len(self._pending)
+        # connections whose end asyncio never reported to the protocol (failed TLS).
+        horizon = self.config.handshake_timeout_s + 0.5
+        n = 0
+        for name, entries in self._pending.items():
+            for k in [k for k, (t, _) in entries.items() if now - t > horizon]:
+                del entries[k]
+            n += len(entries) if pool in (None, name) else 0
+        return n
 
-    def _make_room(self, now: float) -> bool:
-        """Free a pending slot: close the oldest handshake whose socket is reachable
+    def _make_room(self, now: float, pool: str) -> bool:
+        """Free a slot on ``pool``: close its oldest handshake whose socket is reachable
         (plain HTTP; a TLS handshake is not, until it completes or times out)."""
-        if self._pending_count(now) < self.config.max_pending:
+        if self._pending_count(now, pool) < self.config.max_pending:
             return True
-        for k, (_, conn) in sorted(self._pending.items(), key=lambda kv: kv[1][0]):
+        entries = self._pending[pool]
+        for k, (_, conn) in sorted(entries.items(), key=lambda kv: kv[1][0]):
             transport = getattr(conn, "transport", None)
             if transport is not None:
                 transport.abort()
-                del self._pending[k]
+                del entries[k]
                 self.evicted_pending += 1
                 return True
         return False
 
-    def _connection_class(self) -> type[ServerConnection]:
+    def _connection_class(self, pool: str) -> type[ServerConnection]:
+        """Connections of one listener; each listener has its own pending pool, so a flood
+        on the LAN port never locks out the ``adb reverse`` localhost port."""
         server = self
+        entries = self._pending.setdefault(pool, {})
 
         class LimitedConnection(ServerConnection):
             # Constructed at TCP accept, before any TLS or HTTP byte is read.
             def __init__(self, *args: Any, **kwargs: Any) -> None:
                 now = time.monotonic()
-                if not server._make_room(now):
+                if not server._make_room(now, pool):
                     server.refused_pending += 1
                     raise _ConnectionLimitError
                 super().__init__(*args, **kwargs)
-                server._pending[id(self)] = (now, self)
+                entries[id(self)] = (now, self)
 
             def connection_lost(self, exc: Exception | None) -> None:
-                server._pending.pop(id(self), None)
+                entries.pop(id(self), None)
                 super().connection_lost(exc)
 
         return LimitedConnection
@@ -238,17 +246,29 @@ class QuestServer:
             ping_timeout=10,
             open_timeout=self.config.handshake_timeout_s,
             logger=_ws_log,
-            create_connection=self._connection_class(),
         )
         if self.config.https_port is not None:
             cert, key = ensure_certificate(self.config.cert_dir)
             ctx = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
             ctx.load_cert_chain(cert, key)
-            s = await serve(self._handler, self.config.host, self.config.https_port, ssl=ctx, **kw)
+            s = await serve(
+                self._handler,
+                self.config.host,
+                self.config.https_port,
+                ssl=ctx,
+                create_connection=self._connection_class("https"),
+                **kw,
+            )
             self._servers.append(s)
             self.https_port = s.sockets[0].getsockname()[1]
         if self.config.http_port is not None:
-            s = await serve(self._handler, "127.0.0.1", self.config.http_port, **kw)
+            s = await serve(
+                self._handler,
+                "127.0.0.1",
+                self.config.http_port,
+                create_connection=self._connection_class("http"),
+                **kw,
+            )
             self._servers.append(s)
             self.http_port = s.sockets[0].getsockname()[1]
 
@@ -265,7 +285,8 @@ class QuestServer:
         return hmac.compare_digest(got.encode(), self.token.encode())
 
     def _process_request(self, connection: ServerConnection, request: Request) -> Response | None:
-        self._pending.pop(id(connection), None)  # past the handshake: not pending any more
+        for entries in self._pending.values():  # past the handshake: not pending any more
+            entries.pop(id(connection), None)
         url = urllib.parse.urlsplit(request.path)
         if url.path == WS_PATH:
             if not self._token_ok(url.query):
