@@ -107,30 +107,35 @@ def log_mcap(view: RerunView, path: Path) -> tuple[int, McapReadReport]:
     n = 0
     hands = {topic: side for side, topic in HAND_TOPICS.items()}
     quality: list[dict[str, object]] = []
+    bad = 0
     for m in reader.messages():
         t0 = m.log_time_ns if t0 is None else t0
         view.set_time((m.log_time_ns - t0) * 1e-9)
         d = m.data
-        if m.topic == JOINT_STATE_TOPIC:
-            view.log_robot(np.asarray(d["position"]))
-        elif m.topic == TACTILE_TOPIC:
-            view.log_tactile(np.asarray(d["force"]), np.asarray(d["contact_point"]))
-        elif m.topic == COMMAND_TOPIC:
-            view.log_command(np.asarray(d["q_tele"]), np.asarray(d["q_final"]))
-        elif m.topic in hands:
-            # Raw tracking is in the source's frame (usually the headset's), so it gets
-            # its own space instead of being drawn in the robot world.
-            side = hands[m.topic]
-            joints = np.zeros((2, 26, 3))
-            valid = np.zeros(2, bool)
-            k = 0 if side == "left" else 1
-            joints[k] = np.asarray(d["positions"]).reshape(26, 3)
-            valid[k] = bool(d.get("tracked", True))
-            view.log_hands(joints, valid, root=f"tracking_{d.get('frame_id', 'xr')}")
-        elif m.topic == QUALITY_TOPIC:
-            view.log_quality(d)
-            quality.append(d)
-        else:
+        try:
+            if m.topic == JOINT_STATE_TOPIC:
+                view.log_robot(np.asarray(d["position"]))
+            elif m.topic == TACTILE_TOPIC:
+                view.log_tactile(np.asarray(d["force"]), np.asarray(d["contact_point"]))
+            elif m.topic == COMMAND_TOPIC:
+                view.log_command(np.asarray(d["q_tele"]), np.asarray(d["q_final"]))
+            elif m.topic in hands:
+                # Raw tracking is in the source's frame (usually the headset's), so it gets
+                # its own space instead of being drawn in the robot world.
+                side = hands[m.topic]
+                joints = np.zeros((2, 26, 3))
+                valid = np.zeros(2, bool)
+                k = 0 if side == "left" else 1
+                joints[k] = np.asarray(d["positions"]).reshape(26, 3)
+                valid[k] = bool(d.get("tracked", True))
+                view.log_hands(joints, valid, root=f"tracking_{d.get('frame_id', 'xr')}")
+            elif m.topic == QUALITY_TOPIC:
+                view.log_quality(d)
+                quality.append(d)
+            else:
+                continue
+        except (KeyError, TypeError, ValueError):
+            bad += 1  # a message of the wrong shape: skipped, counted
             continue
         n += 1
     rep = reader.report
@@ -141,6 +146,8 @@ def log_mcap(view: RerunView, path: Path) -> tuple[int, McapReadReport]:
         )
     if rep.damaged:
         print(f"warning: {path}: {rep.describe()}", file=sys.stderr)
+    if bad:
+        print(f"warning: {path}: {bad} messages of an unexpected shape skipped", file=sys.stderr)
     for q in quality:
         print(f"tracking quality: {json.dumps(q)}")
     return n, rep
