@@ -320,7 +320,12 @@ class EpisodeWriter:
             self._raw = RawStreamLogger(self.root / mcap_relpath(self.num_episodes, partial=True))
             self._task = task
         self.dataset.add_frame(self.schema.build_frame(observation, step, task))
-        self._raw.log_tick(observation, step)
+        try:
+            self._raw.log_tick(observation, step)
+        except OSError as e:
+            # A write error (disk full) carries no file name: name the episode's MCAP.
+            e.filename = e.filename or str(self._raw.path)
+            raise
         if self._hardware_pending:
             self._raw.log_hardware(self._hardware_pending)
             self._hardware_pending = []

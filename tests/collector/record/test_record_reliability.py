@@ -95,7 +95,8 @@ def test_a_full_disk_names_the_cause_and_keeps_committed_episodes(tmp_path):
     err = done.stderr
     assert done.returncode == 2, err[-3000:]  # an error exit, not an abort (134)
     last = [ln for ln in err.splitlines() if ln.startswith("dexteleop-record:")]
-    assert last and "disk error EFBIG" in last[-1] and str(root) in last[-1], err[-3000:]
+    assert last and "disk error EFBIG" in last[-1], err[-3000:]
+    assert str(root / "raw/episode_000001.partial.mcap") in last[-1]  # the file that failed
     assert "KeyError" not in err
     ds = LeRobotDataset("local/reliability", root=root)
     assert ds.num_episodes == 1 and len(ds) == 30
