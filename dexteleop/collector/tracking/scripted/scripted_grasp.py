@@ -1,6 +1,6 @@
 """A joint-space scripted grasp for tests and renders (no teleoperation involved).
 
-Damped-least-squares IK on one arm puts the palm at a target pose; the hand closes by
+The teleoperator's analytic arm IK puts the palm at a target pose; the hand closes by
 interpolating towards a power-grasp configuration; the arm then lifts or carries. The
 targets go through the robot's normal position actuators, so a closure that would pass
 through the object squeezes it with the servo force, as on hardware.

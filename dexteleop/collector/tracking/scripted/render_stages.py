@@ -9,7 +9,7 @@ pose, labelled as such.
 Usage::
 
     dexteleop-render-tasks --out renders/
-    python -m dexteleop.robots.sim.tasks.render_stages --out renders/   # same, unregistered
+    python -m dexteleop.collector.tracking.scripted.render_stages --out renders/  # same
     dexteleop-render-tasks --out renders/ --video --task ball_assembly
 
 Writes ``<out>/<task>_<stage>.png`` and, with ``--video``, ``<out>/<task>.mp4``.
@@ -25,11 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import dexteleop  # noqa: F401  (sets MUJOCO_GL before mujoco creates a context)
-from dexteleop.robots.models.bimanual_scene import build_bimanual_spec
-from dexteleop.robots.models.robot_kinematics import RobotKinematics
-from dexteleop.robots.sim.bimanual_sim import BimanualSim
-from dexteleop.robots.sim.tasks.ball_assembly import BallAssemblyTask
-from dexteleop.robots.sim.tasks.scripted_grasp import (
+from dexteleop.collector.tracking.scripted.scripted_grasp import (
     BALL_IN_PALM,
     GRASP_PITCH,
     PowerGrasp,
@@ -38,6 +34,10 @@ from dexteleop.robots.sim.tasks.scripted_grasp import (
     interpolate,
     solve_palm_ik,
 )
+from dexteleop.robots.models.bimanual_scene import build_bimanual_spec
+from dexteleop.robots.models.robot_kinematics import RobotKinematics
+from dexteleop.robots.sim.bimanual_sim import BimanualSim
+from dexteleop.robots.sim.tasks.ball_assembly import BallAssemblyTask
 from dexteleop.robots.sim.tasks.stir_in_cup import StirInCupTask
 from dexteleop.robots.sim.tasks.task_base import TaskBase
 from dexteleop.robots.sim.tasks.task_registry import make_task

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from dexteleop.collector.tracking.scripted.scripted_grasp import (
+    PowerGrasp,
+    grasp_waypoints,
+    interpolate,
+)
 from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig
 from dexteleop.robots.dexteleop_bimanual import JOINT_KEYS
 from dexteleop.robots.models.robot_kinematics import RobotKinematics
 from dexteleop.robots.sim.tasks import make_task
-from dexteleop.robots.sim.tasks.scripted_grasp import PowerGrasp, grasp_waypoints, interpolate
 
 
 def _run_grasp(grasp: PowerGrasp | None = None):

@@ -1,0 +1,440 @@
+"""``dexteleop-eval``: the paper's trajectory-replay evaluation of the residual methods.
+
+Example (the reported run, see docs/evaluation.md)::
+
+    dexteleop-eval --tasks ball_assembly stir_in_cup \\
+        --methods none pd force_tracking dexteleop --trials 100 --out outputs/eval
+    python -m dexteleop.evaluation ...        # same, without the console script
+
+Per task a nominal trajectory (``q_tele`` per tick) is recorded once from the scripted
+operator (or taken from ``--trajectory``) and replayed through every method under the
+physics of every trial index. Methods are residual presets, optionally with overrides
+(``dexteleop:lambda_tb=0``); ``--set residual.KEY=VALUE`` overrides every method.
+Writes into ``--out``: ``results.csv`` (appended per trial), ``summary.json``,
+``table.md``, ``run.json`` (the frozen parameters), ``trajectories/``, ``traces/`` and
+the PNG plots. ``--resume`` continues an interrupted run with the same parameters.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import re
+import sys
+import time
+import traceback
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dexteleop.errors import ConfigError, DexTeleopError
+from dexteleop.evaluation.method_spec import (
+    MethodSpec,
+    operator_imperfections,
+    parse_assignments,
+    parse_sweep,
+)
+from dexteleop.evaluation.nominal_trajectory import (
+    NominalTrajectory,
+    load_trajectory,
+    record_scripted,
+)
+from dexteleop.evaluation.replay_runner import TrialSpec
+from dexteleop.evaluation.results_store import ResultsStore, row_key
+from dexteleop.evaluation.trial_executors import EXECUTORS, run_trials
+from dexteleop.evaluation.trial_metrics import ForceWindow
+
+DEFAULT_TASKS = ("ball_assembly", "stir_in_cup")
+DEFAULT_METHODS = ("none", "pd", "force_tracking", "dexteleop")
+# Seeds of the reported run. Tuning so far used operator seeds 0-4 at nominal physics
+# (the former benchmarks/eval_ball_assembly.py) and the tests use physics seed 0; the
+# reported run uses neither (docs/evaluation.md, "Honesty").
+REPORT_OPERATOR_SEED = 100
+REPORT_PHYSICS_SEED = 1
+DEFAULT_OPERATOR = "default"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="dexteleop-eval",
+        description="Trajectory-replay evaluation of the residual methods (paper sec. 4.1).",
+    )
+    p.add_argument("--out", required=True, type=Path, help="output directory")
+    p.add_argument("--tasks", nargs="+", default=list(DEFAULT_TASKS))
+    p.add_argument(
+        "--methods",
+        nargs="+",
+        default=list(DEFAULT_METHODS),
+        help="residual presets, optionally 'name:key=value,key=value'",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="residual.KEY=VALUE",
+        help="ResidualConfig override applied to every method",
+    )
+    p.add_argument("--trials", type=int, default=100, help="trial indices per trajectory")
+    p.add_argument("--first-trial", type=int, default=0, help="first trial index")
+    p.add_argument("--physics-seed", type=int, default=REPORT_PHYSICS_SEED)
+    p.add_argument("--trajectories", type=int, default=1, help="scripted trajectories per task")
+    p.add_argument(
+        "--trajectory",
+        action="append",
+        default=[],
+        metavar="[TASK=]PATH",
+        help="replay a recorded trajectory (.npz, headset/episode .mcap, or dexteleop dataset)",
+    )
+    p.add_argument("--episode", type=int, default=0, help="dataset episode for --trajectory")
+    p.add_argument(
+        "--operator-seed",
+        type=int,
+        default=REPORT_OPERATOR_SEED,
+        help="scripted operator seed of trajectory 0 (trajectory k uses seed + k)",
+    )
+    p.add_argument(
+        "--operator",
+        dest="operator_settings",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="scripted operator imperfection, e.g. over_closure=0.3, latency=0.08, scale=2",
+    )
+    p.add_argument("--no-imperfections", action="store_true", help="a perfect scripted operator")
+    p.add_argument(
+        "--sweep",
+        default=None,
+        metavar="KEY=V1,V2,...",
+        help="operator imperfection sweep, e.g. scale=0,0.5,1,2 or overclosure=0,0.15,0.3",
+    )
+    p.add_argument("--sweep-trials", type=int, default=20, help="trials per sweep level")
+    p.add_argument("--tail-s", type=float, default=1.0, help="recorded beyond the script end [s]")
+    p.add_argument(
+        "--max-ticks", type=int, default=None, help="truncate trajectories (smoke tests only)"
+    )
+    p.add_argument("--fps", type=int, default=30)
+    p.add_argument("--executor", choices=EXECUTORS, default="process")
+    p.add_argument("--workers", type=int, default=2, help="worker processes (process executor)")
+    p.add_argument("--ray-address", default=None, help="Ray cluster address (default: local)")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def _safe(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.=-]+", "_", text)
+
+
+class Evaluation:
+    """One evaluation run from parsed arguments (see :func:`build_parser`)."""
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        self.args = args
+        self.out: Path = args.out
+        if args.trials < 0 or args.first_trial < 0 or args.trajectories < 1:
+            raise ConfigError(
+                f"--trials={args.trials}, --first-trial={args.first_trial}, "
+                f"--trajectories={args.trajectories}; expected >= 0, >= 0, >= 1"
+            )
+        self.methods = [MethodSpec.parse(m) for m in args.methods]
+        labels = [m.label for m in self.methods]
+        if len(set(labels)) != len(labels):
+            raise ConfigError(f"--methods has duplicates: {labels}")
+        self.global_overrides = parse_assignments(args.overrides, prefix="residual")
+        self.residuals = {m.label: m.config(self.global_overrides) for m in self.methods}
+        # One window for the mechanism metrics, the same for every method.
+        from dexteleop.configs.residual import residual_preset
+
+        ref = residual_preset("dexteleop", **self.global_overrides)
+        self.window = ForceWindow(ref.f_release, ref.f_min, ref.f_max)
+        self.operator_settings = parse_assignments(args.operator_settings)
+        self.imperfections = operator_imperfections(
+            self.operator_settings, enabled=not args.no_imperfections
+        )
+        self.sweep = parse_sweep(args.sweep) if args.sweep else None
+        self.given = self._given_trajectories(args.trajectory)
+        if self.sweep and self.given:
+            raise ConfigError("--sweep varies the scripted operator; it cannot use --trajectory")
+
+    # -------------------------------------------------------------- set-up
+    def _given_trajectories(self, items: Sequence[str]) -> dict[str, list[str]]:
+        given: dict[str, list[str]] = {}
+        for item in items:
+            task, sep, path = item.partition("=")
+            if not sep or "/" in task or task.endswith((".mcap", ".npz")):
+                if len(self.args.tasks) != 1:
+                    raise ConfigError(
+                        f"--trajectory {item!r} names no task but --tasks has "
+                        f"{self.args.tasks}; write TASK=PATH"
+                    )
+                task, path = self.args.tasks[0], item
+            if task not in self.args.tasks:
+                raise ConfigError(f"--trajectory {item!r}: task {task!r} not in --tasks")
+            given.setdefault(task, []).append(path)
+        return given
+
+    def operator_points(self) -> list[tuple[str, Any, int]]:
+        """``(label, imperfections, trials)`` for the main run and each sweep level."""
+        points = [(DEFAULT_OPERATOR, self.imperfections, self.args.trials)]
+        if self.sweep:
+            key, levels = self.sweep
+            for level in levels:
+                settings = {**self.operator_settings, key: level}
+                imp = operator_imperfections(settings, enabled=not self.args.no_imperfections)
+                points.append((f"{key}={level:g}", imp, self.args.sweep_trials))
+        return points
+
+    def manifest(self) -> dict[str, Any]:
+        """The frozen parameters of the run (compared on ``--resume``)."""
+        a = self.args
+        return {
+            "tasks": list(a.tasks),
+            "methods": {k: dataclasses.asdict(v) for k, v in self.residuals.items()},
+            "global_overrides": {k: repr(v) for k, v in self.global_overrides.items()},
+            "force_window_n": list(self.window),
+            "trials": a.trials,
+            "first_trial": a.first_trial,
+            "physics_seed": a.physics_seed,
+            "trajectories": a.trajectories,
+            "trajectory_files": self.given,
+            "operator_seed": a.operator_seed,
+            "operators": {
+                label: dataclasses.asdict(imp) for label, imp, _ in self.operator_points()
+            },
+            "sweep": None if not self.sweep else {"key": self.sweep[0], "levels": self.sweep[1]},
+            "sweep_trials": a.sweep_trials if self.sweep else None,
+            "tail_s": a.tail_s,
+            "max_ticks": a.max_ticks,
+            "fps": a.fps,
+        }
+
+    def _check_out(self) -> None:
+        self.out.mkdir(parents=True, exist_ok=True)
+        run_file = self.out / "run.json"
+        results = self.out / "results.csv"
+        manifest = self.manifest()
+        if self.args.resume and run_file.is_file():
+            old = json.loads(run_file.read_text())
+            old_frozen = old.get("frozen", {})
+            now = json.loads(json.dumps(manifest))
+            diff = sorted(k for k in set(old_frozen) | set(now) if old_frozen.get(k) != now.get(k))
+            if diff:
+                raise ConfigError(
+                    f"--resume: {self.out} was run with different parameters ({', '.join(diff)}); "
+                    "use the same arguments or a new --out"
+                )
+        elif results.is_file() and results.stat().st_size > 0 and not self.args.resume:
+            raise ConfigError(
+                f"{results} already holds results; pass --resume to continue it or a new --out"
+            )
+        run_file.write_text(json.dumps({"frozen": manifest}, indent=2) + "\n")
+
+    def trajectories(self) -> dict[tuple[str, str], list[Path]]:
+        """Record (or reuse) every trajectory; ``{(task, operator label): [npz paths]}``."""
+        out: dict[tuple[str, str], list[Path]] = {}
+        tdir = self.out / "trajectories"
+        for task in self.args.tasks:
+            for label, imp, _ in self.operator_points():
+                paths = []
+                sources = self.given.get(task) if label == DEFAULT_OPERATOR else None
+                count = len(sources) if sources else self.args.trajectories
+                for k in range(count):
+                    path = tdir / f"{_safe(task)}__{_safe(label)}__{k}.npz"
+                    if not path.is_file():
+                        t0 = time.perf_counter()
+                        if sources:
+                            traj = load_trajectory(
+                                sources[k], task, self.args.fps, self.args.episode
+                            )
+                        else:
+                            seed = self.args.operator_seed + k
+                            traj = record_scripted(
+                                task,
+                                seed,
+                                imp,
+                                self.args.tail_s,
+                                self.args.fps,
+                                max_ticks=self.args.max_ticks,
+                            )
+                        if self.args.max_ticks is not None and traj.ticks > self.args.max_ticks:
+                            traj = NominalTrajectory(
+                                traj.task,
+                                traj.fps,
+                                traj.q_tele[: self.args.max_ticks],
+                                traj.source,
+                                traj.meta,
+                            )
+                        traj.save(path)
+                        print(
+                            f"# trajectory {task} [{label}] #{k}: {traj.ticks} ticks from "
+                            f"{traj.source} ({time.perf_counter() - t0:.1f} s)",
+                            file=sys.stderr,
+                        )
+                    paths.append(path)
+                out[(task, label)] = paths
+        return out
+
+    def specs(self, trajectories: dict[tuple[str, str], list[Path]]) -> list[TrialSpec]:
+        """Every trial, ordered by trial index so a partial run stays balanced across methods."""
+        specs = []
+        first = self.args.first_trial
+        for label, _, trials in self.operator_points():
+            for trial in range(first, first + trials):
+                for task in self.args.tasks:
+                    for k, path in enumerate(trajectories[(task, label)]):
+                        for m in self.methods:
+                            specs.append(
+                                TrialSpec(
+                                    task=task,
+                                    method=m.label,
+                                    residual=self.residuals[m.label],
+                                    trajectory=k,
+                                    trajectory_path=str(path),
+                                    trial=trial,
+                                    physics_seed=self.args.physics_seed,
+                                    operator=label,
+                                    window=self.window,
+                                    trace=(label == DEFAULT_OPERATOR and k == 0 and trial == first),
+                                )
+                            )
+        return specs
+
+    # ---------------------------------------------------------------- run
+    def run(self) -> dict[str, Any]:
+        """Record, replay every pending trial, then write the report and plots."""
+        self._check_out()
+        store = ResultsStore(self.out / "results.csv")
+        trajectories = self.trajectories()
+        specs = self.specs(trajectories)
+        done = store.done_keys()
+        pending = [s for s in specs if s.key not in done]
+        traces_dir = self.out / "traces"
+        traces_dir.mkdir(exist_ok=True)
+        # A resumed run still needs the Fig. 4 traces if their trial finished earlier.
+        for s in specs:
+            if s.trace and s.key in done and not self._trace_path(s).is_file():
+                pending.append(dataclasses.replace(s))
+                done.discard(s.key)
+        print(
+            f"# {len(specs)} trials, {len(specs) - len(pending)} already in "
+            f"{store.path}, {len(pending)} to run ({self.args.executor}, "
+            f"{self.args.workers} workers)",
+            file=sys.stderr,
+        )
+        errors = self._replay(store, pending, done)
+        # Rows in the order of the specs (operator, task, method as given), not finish order.
+        order = {s.key: i for i, s in enumerate(sorted(specs, key=self._display_order))}
+        rows = sorted(
+            (r for r in store.read() if row_key(r) in order), key=lambda r: order[row_key(r)]
+        )
+        return self.report(rows, errors)
+
+    def _display_order(self, spec: TrialSpec) -> tuple[int, int, int, int, int]:
+        ops = [label for label, _, _ in self.operator_points()]
+        methods = [m.label for m in self.methods]
+        return (
+            ops.index(spec.operator),
+            self.args.tasks.index(spec.task),
+            methods.index(spec.method),
+            spec.trajectory,
+            spec.trial,
+        )
+
+    def _trace_path(self, spec: TrialSpec) -> Path:
+        return self.out / "traces" / f"{_safe(spec.task)}__{_safe(spec.method)}.npz"
+
+    def _replay(self, store: ResultsStore, pending: list[TrialSpec], done: set) -> int:
+        from tqdm import tqdm
+
+        errors = 0
+        t0 = time.perf_counter()
+        bar = tqdm(
+            total=len(pending),
+            unit="trial",
+            disable=self.args.no_progress,
+            file=sys.stderr,
+            dynamic_ncols=True,
+            smoothing=0.05,
+        )
+        try:
+            for spec, result in run_trials(
+                pending, self.args.executor, self.args.workers, self.args.ray_address
+            ):
+                if isinstance(result, BaseException):
+                    errors += 1
+                    with (self.out / "errors.jsonl").open("a") as f:
+                        tb = "".join(traceback.format_exception(result))
+                        f.write(json.dumps({"key": list(spec.key), "error": tb}) + "\n")
+                    bar.write(f"# trial {spec.key} failed: {result!r} (see errors.jsonl)")
+                else:
+                    if result.trace is not None:
+                        np.savez(self._trace_path(spec), **result.trace)
+                    if spec.key not in done:
+                        store.append([result.row])
+                        done.add(spec.key)
+                bar.update(1)
+        except KeyboardInterrupt:
+            bar.close()
+            print(
+                f"\n# interrupted: finished trials are in {store.path}; continue with --resume",
+                file=sys.stderr,
+            )
+            raise
+        bar.close()
+        print(
+            f"# replay wall time {time.perf_counter() - t0:.1f} s for {len(pending)} trials",
+            file=sys.stderr,
+        )
+        return errors
+
+    def report(self, rows: list[dict[str, Any]], errors: int) -> dict[str, Any]:
+        """Write ``summary.json``, ``table.md`` and the plots; returns the summary."""
+        from dexteleop.evaluation.eval_report import write_report
+
+        manifest = {**self.manifest(), "errors": errors, "trials_in_results": len(rows)}
+        summary = write_report(self.out, rows, manifest)
+        if not self.args.no_plots and rows:
+            self.plots(summary)
+        return summary
+
+    def plots(self, summary: dict[str, Any]) -> None:
+        from dexteleop.evaluation.eval_plots import plot_fig4, plot_stage_success, plot_sweep
+
+        if DEFAULT_OPERATOR in summary:
+            plot_stage_success(self.out / "stage_success.png", summary[DEFAULT_OPERATOR])
+        labels = [m.label for m in self.methods]
+        base = "none" if "none" in labels else labels[0]
+        full = "dexteleop" if "dexteleop" in labels else labels[-1]
+        for task in self.args.tasks:
+            paths = [self.out / "traces" / f"{_safe(task)}__{_safe(m)}.npz" for m in (base, full)]
+            if all(p.is_file() for p in paths):
+                with np.load(paths[0]) as a, np.load(paths[1]) as b:
+                    plot_fig4(self.out / f"fig4_{task}.png", task, dict(a), dict(b), base, full)
+        if self.sweep:
+            key, levels = self.sweep
+            sweep_labels = [label for label, _, _ in self.operator_points()[1:]]
+            if all(label in summary for label in sweep_labels):
+                plot_sweep(self.out / "sweep.png", key, levels, summary, sweep_labels)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        evaluation = Evaluation(args)
+        evaluation.run()
+    except DexTeleopError as exc:
+        print(f"dexteleop-eval: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    print(f"# wrote {args.out}/table.md, summary.json, results.csv", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,230 @@
+"""The nominal teleoperation trajectory that every method replays (paper section 4.1).
+
+A trajectory is the operator's command ``q_tele`` per control tick, recorded once:
+
+- from the scripted operator (tracking -> arm IK -> hand retargeting, the teleop path
+  users run) in one closed-loop episode at nominal physics with no residual, so the
+  recording is the same whichever method is evaluated;
+- from a headset MCAP: a dexteleop episode MCAP carries ``/teleop/command`` (``q_tele``
+  is read directly); a tracking-only MCAP is run through the teleoperator in simulation;
+- from a dexteleop LeRobot dataset (``teleop.q_tele`` of one episode).
+
+Saved as ``.npz`` so that workers (and ``--resume``) load the identical array.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dexteleop.collector.tracking.scripted.operator_imperfections import OperatorImperfections
+from dexteleop.errors import ConfigError, RecordingError
+from dexteleop.robots.models.bimanual_constants import NUM_JOINTS
+
+COMMAND_TOPIC = "/teleop/command"
+
+
+@dataclass
+class NominalTrajectory:
+    """``q_tele`` per tick of one recorded teleoperation.
+
+    Attributes:
+        task: simulated task the trajectory was recorded for.
+        fps: control rate [Hz].
+        q_tele: (T, 56) operator command [rad], canonical joint order.
+        source: ``"scripted"``, ``"mcap:<file>"`` or ``"dataset:<root>#<episode>"``.
+        meta: operator seed and imperfections, recording stages, etc. (JSON-friendly).
+    """
+
+    task: str
+    fps: float
+    q_tele: NDArray[np.float64]
+    source: str
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        q = np.asarray(self.q_tele, dtype=np.float64)
+        if q.ndim != 2 or q.shape[1] != NUM_JOINTS or q.shape[0] == 0:
+            raise ConfigError(
+                f"trajectory q_tele has shape {q.shape}; expected (T > 0, {NUM_JOINTS})"
+            )
+        if not np.isfinite(q).all():
+            raise ConfigError("trajectory q_tele has non-finite values")
+        self.q_tele = q
+
+    @property
+    def ticks(self) -> int:
+        """Number of control ticks."""
+        return int(self.q_tele.shape[0])
+
+    @property
+    def duration_s(self) -> float:
+        """Length [s]."""
+        return self.ticks / self.fps
+
+    def save(self, path: str | Path) -> Path:
+        """Write ``path`` (.npz); returns it."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp.npz")
+        np.savez(
+            tmp,
+            q_tele=self.q_tele,
+            header=json.dumps(
+                {"task": self.task, "fps": self.fps, "source": self.source, "meta": self.meta}
+            ),
+        )
+        tmp.replace(path)
+        return path
+
+    @classmethod
+    def load_npz(cls, path: str | Path) -> NominalTrajectory:
+        """Read a file written by :meth:`save`."""
+        with np.load(Path(path)) as z:
+            header = json.loads(str(z["header"]))
+            return cls(header["task"], header["fps"], z["q_tele"], header["source"], header["meta"])
+
+
+def record_scripted(
+    task: str,
+    seed: int,
+    imperfections: OperatorImperfections,
+    tail_s: float = 1.0,
+    fps: int = 30,
+    max_ticks: int | None = None,
+) -> NominalTrajectory:
+    """One scripted-operator episode at nominal physics, residual off; returns its ``q_tele``.
+
+    Args:
+        task: registered task name.
+        seed: operator seed (its noise stream).
+        imperfections: operator and tracker errors.
+        tail_s: recorded beyond the script's end, so a placed object can settle [s].
+        fps: control rate [Hz].
+        max_ticks: stop after this many ticks (short smoke runs).
+    """
+    from dexteleop.collector import DexTeleopQuest, DexTeleopQuestConfig
+    from dexteleop.configs.residual import residual_preset
+    from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig
+
+    robot_cfg = DexTeleopBimanualConfig(cameras={}, task=task, fps=fps)
+    teleop_cfg = DexTeleopQuestConfig(source="scripted", fps=fps)
+    teleop_cfg.residual = residual_preset("none", control_rate_hz=float(fps))
+    teleop_cfg.scripted.task = task
+    teleop_cfg.scripted.seed = seed
+    with DexTeleopBimanual(robot_cfg) as robot, DexTeleopQuest(teleop_cfg) as teleop:
+        sim_task = robot.sim.task
+        sim_task.set_trial(None)
+        robot.reset()
+        teleop.prepare_episode(sim_task.initial_keypoints())
+        # The operator's imperfections are the evaluation's (CLI-set), not the config's bool.
+        source = teleop.source
+        source.imperfections = imperfections
+        source.reset()  # rewind the stream: the new errors apply from the first sample
+        ticks = round(fps * (source.script.duration + tail_s))
+        if max_ticks is not None:
+            ticks = min(ticks, max_ticks)
+        q = np.empty((ticks, NUM_JOINTS))
+        for k in range(ticks):
+            teleop.send_feedback(robot.get_observation())
+            robot.send_action(teleop.get_action())
+            q[k] = teleop.last_step.q_tele
+        stages = robot.episode_metadata().get("stages", {})
+    return NominalTrajectory(
+        task,
+        float(fps),
+        q,
+        "scripted",
+        {
+            "operator_seed": seed,
+            "imperfections": dataclasses.asdict(imperfections),
+            "tail_s": tail_s,
+            "recording_stages": stages,
+        },
+    )
+
+
+def load_trajectory(
+    path: str | Path, task: str, fps: int = 30, episode: int = 0
+) -> NominalTrajectory:
+    """A trajectory from ``path``: ``.npz``, ``.mcap`` (headset or episode) or a dataset dir."""
+    p = Path(path)
+    if not p.exists():
+        raise ConfigError(
+            f"--trajectory {str(p)!r} does not exist; expected .npz, .mcap or a dataset"
+        )
+    if p.suffix == ".npz":
+        traj = NominalTrajectory.load_npz(p)
+        if traj.task != task:
+            raise ConfigError(f"trajectory {p} was recorded for task {traj.task!r}, not {task!r}")
+        return traj
+    if p.suffix == ".mcap":
+        return _from_mcap(p, task, fps)
+    if p.is_dir() and (p / "meta" / "info.json").is_file():
+        return _from_dataset(p, task, episode)
+    raise ConfigError(
+        f"--trajectory {str(p)!r} is neither a .npz trajectory, an .mcap file nor a LeRobot "
+        "dataset directory (with meta/info.json)"
+    )
+
+
+def _from_mcap(path: Path, task: str, fps: int) -> NominalTrajectory:
+    from dexteleop.datasets.mcap.mcap_stream_reader import McapStreamReader
+
+    reader = McapStreamReader(path)
+    rows = [m.data for m in reader.messages(topics={COMMAND_TOPIC})]
+    if rows:
+        rows.sort(key=lambda d: d.get("tick", 0))
+        q = np.array([r["q_tele"] for r in rows], dtype=float)
+        return NominalTrajectory(task, float(fps), q, f"mcap:{path.name}", {"topic": COMMAND_TOPIC})
+    return _from_tracking_mcap(path, task, fps)
+
+
+def _from_tracking_mcap(path: Path, task: str, fps: int, tail_s: float = 1.0) -> NominalTrajectory:
+    """Run a tracking-only MCAP through the teleoperator (residual off) to get ``q_tele``."""
+    from dexteleop.collector import DexTeleopQuest, DexTeleopQuestConfig
+    from dexteleop.configs.residual import residual_preset
+    from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig
+
+    robot_cfg = DexTeleopBimanualConfig(cameras={}, task=task, fps=fps)
+    teleop_cfg = DexTeleopQuestConfig(source="mcap", mcap_path=path, fps=fps, engage="auto")
+    teleop_cfg.residual = residual_preset("none", control_rate_hz=float(fps))
+    q: list[NDArray[np.float64]] = []
+    with DexTeleopBimanual(robot_cfg) as robot, DexTeleopQuest(teleop_cfg) as teleop:
+        robot.sim.task.set_trial(None)
+        robot.reset()
+        teleop.prepare_episode(robot.sim.task.initial_keypoints())
+        tail = round(tail_s * fps)
+        while tail > 0:
+            teleop.send_feedback(robot.get_observation())
+            robot.send_action(teleop.get_action())
+            q.append(teleop.last_step.q_tele.copy())
+            if getattr(teleop.source, "finished", False):
+                tail -= 1
+            if len(q) > 3600 * fps:
+                raise RecordingError(f"MCAP {path} did not end within an hour of replay")
+    if not q:
+        raise RecordingError(f"MCAP {path} holds no tracking frames and no {COMMAND_TOPIC}")
+    return NominalTrajectory(task, float(fps), np.array(q), f"mcap:{path.name}", {"tracking": True})
+
+
+def _from_dataset(root: Path, task: str, episode: int) -> NominalTrajectory:
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from dexteleop.datasets.dataset_schema import Q_TELE
+
+    info = json.loads((root / "meta" / "info.json").read_text())
+    if Q_TELE not in info.get("features", {}):
+        raise ConfigError(f"dataset {root} has no {Q_TELE!r} feature (not a dexteleop dataset)")
+    ds = LeRobotDataset(repo_id=f"local/{root.name}", root=root, episodes=[episode])
+    table = ds.hf_dataset.with_format("numpy")
+    q = np.asarray(table[Q_TELE], dtype=float)
+    return NominalTrajectory(
+        task, float(info["fps"]), q, f"dataset:{root.name}#{episode}", {"episode": episode}
+    )
