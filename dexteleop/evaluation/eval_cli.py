@@ -121,6 +121,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=2, help="worker processes (process executor)")
     p.add_argument("--ray-address", default=None, help="Ray cluster address (default: local)")
     p.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
+    p.add_argument(
+        "--report-only",
+        action="store_true",
+        help="rebuild summary, table and plots from results.csv in --out; run no trial",
+    )
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
@@ -307,11 +312,28 @@ class Evaluation:
     # ---------------------------------------------------------------- run
     def run(self) -> dict[str, Any]:
         """Record, replay every pending trial, then write the report and plots."""
+        if self.args.report_only:
+            self.args.resume = True  # same parameter check as a resume
         self._check_out()
         store = ResultsStore(self.out / "results.csv")
-        trajectories = self.trajectories()
+        if self.args.report_only:
+            if not store.path.is_file():
+                raise ConfigError(f"--report-only: {store.path} does not exist")
+            trajectories = {
+                (task, label): sorted(
+                    (self.out / "trajectories").glob(f"{_safe(task)}__{_safe(label)}__*.npz")
+                )
+                for task in self.args.tasks
+                for label, _, _ in self.operator_points()
+            }
+        else:
+            trajectories = self.trajectories()
         specs = self.specs(trajectories)
         done = store.done_keys()
+        if self.args.report_only:
+            rows = self._ordered_rows(store, specs)
+            print(f"# report from {len(rows)} of {len(specs)} planned trials", file=sys.stderr)
+            return self.report(rows, 0)
         pending = [s for s in specs if s.key not in done]
         traces_dir = self.out / "traces"
         traces_dir.mkdir(exist_ok=True)
@@ -327,12 +349,13 @@ class Evaluation:
             file=sys.stderr,
         )
         errors = self._replay(store, pending, done)
-        # Rows in the order of the specs (operator, task, method as given), not finish order.
+        return self.report(self._ordered_rows(store, specs), errors)
+
+    def _ordered_rows(self, store: ResultsStore, specs: list[TrialSpec]) -> list[dict[str, Any]]:
+        """The planned trials' rows in display order (operator, task, method as given)."""
         order = {s.key: i for i, s in enumerate(sorted(specs, key=self._display_order))}
-        rows = sorted(
-            (r for r in store.read() if row_key(r) in order), key=lambda r: order[row_key(r)]
-        )
-        return self.report(rows, errors)
+        rows = [r for r in store.read() if row_key(r) in order]
+        return sorted(rows, key=lambda r: order[row_key(r)])
 
     def _display_order(self, spec: TrialSpec) -> tuple[int, int, int, int, int]:
         ops = [label for label, _, _ in self.operator_points()]

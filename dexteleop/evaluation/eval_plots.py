@@ -3,7 +3,8 @@
 - ``fig4_<task>.png``: the paper's Fig. 4 shape: thumb normal and tangential force
   without the residual (a), with it (b), and the residual ``dq`` of the thumb joints (c),
   one trial of the nominal trajectory.
-- ``stage_success.png``: stage success per method with Wilson 95 % intervals, per task.
+- ``stage_success.png``: stage success per method with Wilson 95 % intervals, per task,
+  with the paper's Table I values as black dashes.
 - ``sweep.png``: final-stage success and thumb force against the operator's imperfection.
 """
 
@@ -19,7 +20,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from dexteleop.evaluation.eval_report import METHOD_TITLES, TASK_TITLES
+from dexteleop.evaluation.eval_report import METHOD_TITLES, PAPER_TABLE_I, TASK_TITLES
 
 
 def plot_fig4(
@@ -68,14 +69,18 @@ def plot_stage_success(path: Path, summary: Mapping[str, Mapping[str, Any]]) -> 
             hi = np.array([s["high"] for s in st], dtype=float)
             x = np.arange(len(st)) + (i - (len(methods) - 1) / 2) * width
             ax.bar(x, 100 * v, width, label=METHOD_TITLES.get(m, m))
-            ax.errorbar(x, 100 * v, yerr=[100 * (v - lo), 100 * (hi - v)], fmt="none", c="k", lw=1)
+            # Clip: at 0 % or 100 % the bound equals the rate up to rounding.
+            yerr = 100 * np.maximum(0.0, [v - lo, hi - v])
+            ax.errorbar(x, 100 * v, yerr=yerr, fmt="none", c="k", lw=1)
+            paper = PAPER_TABLE_I.get(task, {}).get(m)
+            if paper is not None:
+                ax.scatter(x, paper[: len(st)], marker="_", s=120, c="k", zorder=3)
         names = summary[task][methods[0]]["stage_names"]
         ax.set_xticks(np.arange(n_st), [f"stage {i + 1}\n{n}" for i, n in enumerate(names)])
         ax.set_ylim(0, 105)
         ax.set_ylabel("success [%]")
-        ax.set_title(
-            f"{TASK_TITLES.get(task, task)} ({summary[task][methods[0]]['trials']} trials)"
-        )
+        trials = summary[task][methods[0]]["trials"]
+        ax.set_title(f"{TASK_TITLES.get(task, task)} ({trials} trials; black dash: paper)")
         ax.legend(fontsize=8)
         ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
@@ -110,7 +115,7 @@ def plot_sweep(
             axes[0, col].errorbar(
                 levels,
                 ok_a,
-                yerr=[ok_a - np.array(lo), np.array(hi) - ok_a],
+                yerr=np.maximum(0.0, [ok_a - np.array(lo), np.array(hi) - ok_a]),
                 capsize=3,
                 marker="o",
                 label=METHOD_TITLES.get(m, m),

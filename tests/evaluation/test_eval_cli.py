@@ -1,0 +1,90 @@
+"""dexteleop-eval end to end (tiny): outputs, an interrupted run resumed, refused mismatches."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from dexteleop.evaluation.eval_cli import main
+from dexteleop.evaluation.results_store import COLUMNS
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _args(out: Path, *extra: str) -> list[str]:
+    return [
+        "--out", str(out), "--tasks", "ball_assembly", "--methods", "none", "dexteleop",
+        "--max-ticks", "45", "--no-progress", *extra,
+    ]  # fmt: skip
+
+
+def _rows(out: Path) -> list[dict[str, str]]:
+    with (out / "results.csv").open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_tiny_run_writes_every_output(tmp_path: Path) -> None:
+    out = tmp_path / "eval"
+    assert main(_args(out, "--trials", "2", "--workers", "2")) == 0
+    rows = _rows(out)
+    assert len(rows) == 2 * 2
+    assert list(rows[0]) == list(COLUMNS)
+    assert {r["method"] for r in rows} == {"none", "dexteleop"}
+    assert {r["trial"] for r in rows} == {"0", "1"}
+    summary = json.loads((out / "summary.json").read_text())
+    group = summary["results"]["default"]["ball_assembly"]["dexteleop"]
+    assert group["trials"] == 2 and len(group["stages"]) == 3
+    assert summary["run"]["methods"]["dexteleop"]["method"] == "dexteleop"
+    table = (out / "table.md").read_text()
+    assert "| Ball Assem. | DexTeleop-0 |" in table and "100% / 98% / 97%" in table
+    for png in ("stage_success.png", "fig4_ball_assembly.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_an_interrupted_run_resumes_without_losing_or_repeating_trials(tmp_path: Path) -> None:
+    out = tmp_path / "eval"
+    args = _args(out, "--trials", "5", "--workers", "1", "--no-plots")
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "dexteleop.evaluation", *args],
+        cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )  # fmt: skip
+    csv_path = out / "results.csv"
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and proc.poll() is None:
+        if csv_path.is_file() and len(csv_path.read_text().splitlines()) >= 3:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, proc.communicate()[0]
+    proc.send_signal(signal.SIGINT)
+    log, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, log
+    assert "--resume" in log
+    before = _rows(out)
+    assert 2 <= len(before) < 10
+    # Without --resume the results are protected; with other parameters resume is refused.
+    assert main(args) == 2
+    assert main([*_args(out, "--trials", "5", "--workers", "1", "--no-plots"), "--resume",
+                 "--set", "f_min=3.0"]) == 2  # fmt: skip
+    assert main([*args, "--resume"]) == 0
+    after = _rows(out)
+    keys = [(r["method"], r["trial"]) for r in after]
+    assert len(after) == 10 and len(set(keys)) == 10
+    assert after[: len(before)] == before  # earlier trials kept as written
+
+
+@pytest.mark.skipif(
+    __import__("importlib").util.find_spec("ray") is None, reason="ray not installed (extra)"
+)
+def test_ray_executor_in_local_mode(tmp_path: Path) -> None:
+    out = tmp_path / "eval"
+    assert main(_args(out, "--trials", "1", "--executor", "ray", "--no-plots")) == 0
+    assert len(_rows(out)) == 2
