@@ -105,3 +105,12 @@ def test_normal_tangential_split() -> None:
     fn, ft = normal_tangential(f, n)
     np.testing.assert_allclose(fn, [3.0, 2.0])
     np.testing.assert_allclose(ft, [4.0, 0.0])
+
+
+def test_a_hand_over_is_not_slip() -> None:
+    t = _ticks(T=3)
+    t.hold[:, 0] = [1, 0, 0]  # right hand passes the object to the left one
+    t.obj_in_palm[:, 0] = [[0.05, 0, 0], [0, 0.07, 0], [0, 0.07, 0.001]]
+    m = trial_metrics(t, [RIGHT_THUMB], WINDOW)
+    assert m["slip_mm"] == pytest.approx(1.0)
+    assert m["slip_drift_mm"] == pytest.approx(1.0)
