@@ -51,7 +51,7 @@ MECHANISM_COLUMNS: tuple[tuple[str, str], ...] = (
     ("peak_force", "peak fingertip force [N]"),
     ("thumb_force_peak", "peak thumb force [N]"),
     ("held_s", "held [s]"),
-    ("max_dq_hand", "max |dq| hand [rad]"),
+    ("max_dq_hand", "max abs dq, hand [rad]"),
 )
 
 
