@@ -90,6 +90,12 @@ def main() -> None:
         # Replay CPU time spread over the workers: the replay's wall time on an idle machine
         # with that many free cores (recording, worker start and report not included).
         "replay_wall_s_idle_projection": cpu / max(1, args.workers),
+        # The same for every planned trial (mean CPU per trial of each task), so that an
+        # interrupted run still projects the full one.
+        "full_run_replay_wall_s_idle_projection": sum(
+            v["trial_cpu_s_sum"] / v["trials"] * 4 * args.trials for v in per_task.values()
+        )
+        / max(1, args.workers),
         "load_average_before": load_before,
         "load_average_after": load_after,
         "machine": {
