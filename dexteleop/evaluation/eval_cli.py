@@ -124,7 +124,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--report-only",
         action="store_true",
-        help="rebuild summary, table and plots from results.csv in --out; run no trial",
+        help="rebuild summary, table and plots from results.csv in --out, for the trials "
+        "given (--trials may be fewer than were run); run no trial",
     )
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -227,7 +228,10 @@ class Evaluation:
             old = json.loads(run_file.read_text())
             old_frozen = old.get("frozen", {})
             now = json.loads(json.dumps(manifest))
-            diff = sorted(k for k in set(old_frozen) | set(now) if old_frozen.get(k) != now.get(k))
+            # A report may cover fewer trials than were planned (e.g. an unfinished run).
+            free = {"trials", "sweep_trials"} if self.args.report_only else set()
+            keys = (set(old_frozen) | set(now)) - free
+            diff = sorted(k for k in keys if old_frozen.get(k) != now.get(k))
             if diff:
                 raise ConfigError(
                     f"--resume: {self.out} was run with different parameters ({', '.join(diff)}); "
@@ -237,7 +241,8 @@ class Evaluation:
             raise ConfigError(
                 f"{results} already holds results; pass --resume to continue it or a new --out"
             )
-        run_file.write_text(json.dumps({"frozen": manifest}, indent=2) + "\n")
+        if not self.args.report_only:
+            run_file.write_text(json.dumps({"frozen": manifest}, indent=2) + "\n")
 
     def trajectories(self) -> dict[tuple[str, str], list[Path]]:
         """Record (or reuse) every trajectory; ``{(task, operator label): [npz paths]}``."""
