@@ -5,6 +5,11 @@ grasp-like configuration, five contacts per hand with forces drifting over ticks
 the window edges (some fingers over f_max, some inside), solved as a 30 Hz sequence so
 warm starts behave as in teleoperation. Prints JSON and writes
 ``benchmarks/results/residual_qp.json``. Budget: p50 <= 0.2 ms at n = 56.
+
+A second set, ``ill_conditioned``, solves 300 independent residual-shaped QPs
+(``box_qp_instances.ill_conditioned_box_qp``: n = 56, rank-deficient rows, Hessian
+condition up to ~1e8, most bounds active) cold, and reports per solver the time, the
+solves not converged and the worst objective relative to proxsuite at ``eps_abs = 1e-12``.
 """
 
 from __future__ import annotations
@@ -24,11 +29,13 @@ from dexteleop.collector.residual import (
     kkt_residual,
     make_box_qp_solver,
 )
+from dexteleop.collector.residual.box_qp_instances import ill_conditioned_box_qp
 from dexteleop.collector.residual.proxsuite_box_qp import ProxsuiteBoxQPSolver
 from dexteleop.configs.residual import ResidualConfig
 
 TICKS = 2000
 WARMUP = 50
+HARD_INSTANCES = 300
 
 
 def _instances(n_hands: int, ticks: int, seed: int = 0):
@@ -99,6 +106,40 @@ def _bench(solver_name: str, instances) -> dict[str, float]:
     }
 
 
+def _bench_ill_conditioned(solver_names: tuple[str, ...]) -> dict:
+    instances = [ill_conditioned_box_qp(seed) for seed in range(HARD_INSTANCES)]
+    reference = ProxsuiteBoxQPSolver(eps_abs=1e-12, max_iter=100_000, warm_start=False)
+    f_ref = []
+    for qp in instances:
+        x = reference.solve(*qp).x
+        f_ref.append(0.5 * x @ qp.H @ x + qp.g @ x)
+    conds = [np.linalg.cond(qp.H) for qp in instances]
+    out: dict = {
+        "instances": HARD_INSTANCES,
+        "hessian_condition_p50": float(np.median(conds)),
+        "hessian_condition_max": float(np.max(conds)),
+    }
+    for name in solver_names:
+        solver = _make(name)
+        times, rel, not_converged = [], [], 0
+        for qp, f0 in zip(instances, f_ref, strict=True):
+            t0 = time.perf_counter()
+            res = solver.solve(*qp)  # cold: the instances are independent
+            times.append(time.perf_counter() - t0)
+            not_converged += not res.converged
+            f = 0.5 * res.x @ qp.H @ res.x + qp.g @ res.x
+            rel.append((f - f0) / max(abs(f0), 1e-300))
+        t = np.array(times) * 1e3
+        out[name] = {
+            "p50_ms": round(float(np.percentile(t, 50)), 4),
+            "p99_ms": round(float(np.percentile(t, 99)), 4),
+            "not_converged": not_converged,
+            "worst_relative_objective_vs_proxsuite_1e-12": float(np.max(rel)),
+            "within_1e-6": int(np.sum(np.array(rel) <= 1e-6)),
+        }
+    return out
+
+
 def main() -> dict:
     results: dict = {
         "benchmark": "residual_qp",
@@ -114,6 +155,7 @@ def main() -> dict:
     # guess instead of the previous result (for comparison; not a registry entry).
     for name in ("box_qp", "proxsuite", "proxsuite_cold"):
         results["solvers"][name] = {f"n{n}": _bench(name, inst) for n, inst in sets.items()}
+    results["ill_conditioned"] = _bench_ill_conditioned(("box_qp", "proxsuite"))
     results["meets_budget"] = {
         name: r["n56"]["p50_ms"] <= 0.2 for name, r in results["solvers"].items()
     }

@@ -86,7 +86,8 @@ class ResidualConfig:
             the residual may change per second; ``delta = scale * v_max / control_rate_hz``.
         pd_kp: joint PD baseline proportional gain [rad/N] per finger flexion joint.
         pd_kd: joint PD baseline derivative gain [rad s/N].
-        box_qp_max_iter: iteration cap of the own projected-Newton solver.
+        box_qp_max_iter: projected-Newton iteration cap of the own solver, after which its
+            exact active-set phase finishes the solve.
         proxsuite_eps_abs: proxsuite absolute tolerance; 1e-8 or tighter (looser returned
             wrong active sets on this problem).
     """
@@ -123,7 +124,7 @@ class ResidualConfig:
     slew_scale_hand: float = 0.5
     pd_kp: float = 0.02
     pd_kd: float = 0.0005
-    box_qp_max_iter: int = 50
+    box_qp_max_iter: int = 20
     proxsuite_eps_abs: float = 1.0e-9
 
     def __post_init__(self) -> None:

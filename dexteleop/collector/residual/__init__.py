@@ -34,6 +34,7 @@ from dexteleop.collector.residual.residual_problem import (
     default_joint_limits,
 )
 from dexteleop.collector.residual.tactile_residual import (
+    ResidualEpisodeStats,
     ResidualInput,
     ResidualOutput,
     TactileResidual,
@@ -56,6 +57,7 @@ __all__ = [
     "KKTResidual",
     "NoResidual",
     "RawResidual",
+    "ResidualEpisodeStats",
     "ResidualInput",
     "ResidualInputError",
     "ResidualMethod",

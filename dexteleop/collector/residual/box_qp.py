@@ -16,10 +16,22 @@ This solver keeps the projection but makes the step a Newton step (Bertsekas 198
    gradient step on the binding ones;
 4. an Armijo search along the projection arc ``P(x + alpha d)``.
 
-For a strictly convex QP this identifies the optimal active set in a few iterations and
-then lands on the exact minimiser, so the answer satisfies the KKT conditions to rounding
-error rather than to a loose tolerance. Warm starting from the previous tick's solution
-usually needs 1-2 iterations.
+On the well-scaled residual QP of a teleoperation tick this identifies the optimal active
+set in a few iterations and then lands on the exact minimiser; warm starting from the
+previous tick's solution usually needs 1-2 iterations. On ill-conditioned instances
+(condition number 1e7-1e8, a rank-deficient ``M`` with many bounds active, see
+``box_qp_instances``) the projected-Newton iterates can identify the active set only a
+few bounds per iteration: 40 of 300 such instances hit the old 50-iteration cap with
+objectives up to several times worse than the optimum. After ``max_iter`` projected-Newton
+iterations the solver therefore switches to a primal active-set method started from the
+current iterate (5. below), which is finite and ends on the exact minimiser:
+
+5. fix the variables on a bound as a working set; take the Newton step on the free ones;
+   if it leaves the box, stop at the first bound and add it; otherwise drop the bound
+   whose multiplier has the wrong sign (the largest), until none has.
+
+Either way the answer satisfies the KKT conditions to rounding error rather than to a loose
+tolerance; ``converged`` is False only if the active-set phase also hits its cap.
 """
 
 from __future__ import annotations
@@ -42,7 +54,7 @@ class BoxQPResult(NamedTuple):
 
     Attributes:
         x: minimiser (n,).
-        iterations: solver iterations used.
+        iterations: solver iterations used (projected-Newton plus active-set).
         converged: the KKT tolerance was met.
         kkt_error: infinity norm of the projected gradient ``x - P(x - (H x + g))``.
     """
@@ -117,16 +129,23 @@ class BoxQPSolver:
     """Scaled projected-Newton box-QP solver (see the module docstring).
 
     Args:
-        max_iter: iteration cap; on reaching it the best iterate is returned with
-            ``converged=False``.
+        max_iter: projected-Newton iteration cap; on reaching it the active-set phase
+            finishes from the current iterate.
         tol: relative KKT tolerance on the scaled projected gradient.
+        active_set_iter: cap of the active-set phase (each iteration adds or drops one
+            bound; ``None``: ``4 n``). On reaching it the best iterate is returned with
+            ``converged=False``.
     """
 
     name = "box_qp"
 
-    def __init__(self, max_iter: int = 50, tol: float = 1e-11) -> None:
+    def __init__(
+        self, max_iter: int = 20, tol: float = 1e-11, active_set_iter: int | None = None
+    ) -> None:
         self.max_iter = int(max_iter)
         self.tol = float(tol)
+        self.active_set_iter = active_set_iter
+        self.active_set_calls = 0  # solves that needed the active-set phase
 
     def solve(
         self,
@@ -188,8 +207,82 @@ class BoxQPSolver:
             y, Hy, f = y_new, Hy_new, f_new
         grad = Hy + gs
         pg_norm = float(np.max(np.abs(y - np.minimum(np.maximum(y - grad, ys_lo), ys_hi))))
-        converged = pg_norm <= max(tol, 1e3 * np.finfo(float).eps * scale)
+        floor = max(tol, 1e3 * np.finfo(float).eps * scale)
+        if pg_norm > floor:
+            self.active_set_calls += 1
+            cap = 4 * n if self.active_set_iter is None else int(self.active_set_iter)
+            y, more = _active_set_finish(Hs, gs, ys_lo, ys_hi, y, floor, cap)
+            it += more
+            grad = Hs @ y + gs
+            pg_norm = float(np.max(np.abs(y - np.minimum(np.maximum(y - grad, ys_lo), ys_hi))))
+        converged = pg_norm <= floor
         return BoxQPResult(y * s, it, converged, _unscaled_kkt(y, grad, s, lo, hi))
+
+
+def _active_set_finish(
+    H: NDArray[np.float64],
+    g: NDArray[np.float64],
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    y: NDArray[np.float64],
+    tol: float,
+    max_iter: int,
+) -> tuple[NDArray[np.float64], int]:
+    """Primal active-set method for the (scaled) box QP, started at the feasible ``y``.
+
+    The working set starts as the bounds ``y`` sits on with the gradient pointing out of
+    the box. Each iteration either adds the first bound that the free variables' Newton
+    step runs into, or, when that step is feasible, drops the bound with the largest
+    wrong-sign multiplier; it ends when every multiplier has the right sign (``tol`` on
+    the scaled gradient). The objective never increases, so the best iterate is the last.
+    Returns the iterate and the iterations used.
+    """
+    y = np.minimum(np.maximum(y, lo), hi)
+    grad = H @ y + g
+    at_lo = (y <= lo) & (grad > 0.0)
+    at_hi = (y >= hi) & (grad < 0.0)
+    working = at_lo | at_hi
+    it = 0
+    for it in range(1, max_iter + 1):
+        free = np.flatnonzero(~working)
+        if free.size:
+            Hff = H.take(free, 0).take(free, 1)
+            _, step, info = _dposv(Hff, grad[free], lower=0, overwrite_a=1, overwrite_b=0)
+            if info != 0:
+                raise SolverError(
+                    "box QP Hessian is not positive definite on the free variables "
+                    f"(LAPACK info {info}); expected H > 0 (check the nominal weights)"
+                )
+            p = -step
+            y_free = y[free]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = np.where(
+                    p < 0.0,
+                    (lo[free] - y_free) / p,
+                    np.where(p > 0.0, (hi[free] - y_free) / p, np.inf),
+                )
+            k = int(np.argmin(ratio))
+            if ratio[k] < 1.0:
+                # Blocked: move to the first bound on the way and fix that variable there.
+                y[free] = np.minimum(
+                    np.maximum(y_free + max(ratio[k], 0.0) * p, lo[free]), hi[free]
+                )
+                j = free[k]
+                y[j] = lo[j] if p[k] < 0.0 else hi[j]
+                working[j] = True
+                grad = H @ y + g
+                continue
+            y[free] = y_free + p
+            grad = H @ y + g
+        # Wrong-sign multipliers: a variable on its lower bound whose gradient points into
+        # the box (grad < 0) or on its upper bound with grad > 0.
+        wrong = np.where(y <= lo, -grad, np.where(y >= hi, grad, 0.0))
+        wrong = np.where(working, wrong, 0.0)
+        k = int(np.argmax(wrong))
+        if wrong[k] <= tol:
+            return y, it
+        working[k] = False
+    return y, it
 
 
 def _unscaled_kkt(

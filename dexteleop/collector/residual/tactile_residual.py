@@ -9,6 +9,7 @@ the tick period comes from the config.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -76,6 +77,28 @@ class ResidualOutput(NamedTuple):
     balance_scale: float = 1.0
 
 
+@dataclass
+class ResidualEpisodeStats:
+    """Per-episode counters of the residual QP (reset with :meth:`TactileResidual.reset`).
+
+    Attributes:
+        qp_solves: ticks on which a QP was solved.
+        qp_not_converged: of those, solves whose answer missed the solver's KKT tolerance
+            (the residual still uses the best iterate; a nonzero count means the residual
+            was not the QP's minimiser on those ticks).
+        balance_ticks: ticks with balance rows in the QP (``dexteleop`` method).
+        guard_blends: of those, ticks on which the window guard scaled the balance
+            correction down (``balance_scale < 1``).
+        held: ticks on which a non-finite residual was replaced by the previous one.
+    """
+
+    qp_solves: int = 0
+    qp_not_converged: int = 0
+    balance_ticks: int = 0
+    guard_blends: int = 0
+    held: int = 0
+
+
 class TactileResidual:
     """Force-aware residual with persistent state; call :meth:`compute` once per tick.
 
@@ -101,13 +124,15 @@ class TactileResidual:
         self.delta = slew_limits(self.limits, self.config)
         self.dq_prev = np.zeros(NUM_JOINTS)
         self.q_cmd_prev: NDArray[np.float64] | None = None
+        self.stats = ResidualEpisodeStats()
 
     def reset(self) -> None:
-        """Start a new episode: no contact, no residual, no previous command."""
+        """Start a new episode: no contact, no residual, no previous command, zero counters."""
         self.contact_state.reset()
         self.method.reset()
         self.dq_prev = np.zeros(NUM_JOINTS)
         self.q_cmd_prev = None
+        self.stats = ResidualEpisodeStats()
 
     def compute(
         self,
@@ -151,6 +176,14 @@ class TactileResidual:
         q_final = np.minimum(np.maximum(q_tele + dq, self.limits.lower), self.limits.upper)
         self.dq_prev = dq
         self.q_cmd_prev = q_final
+        stats = self.stats
+        if raw.solution is not None:
+            stats.qp_solves += 1
+            stats.qp_not_converged += not raw.solution.converged
+        if raw.problem is not None and raw.problem.local_qp is not None:
+            stats.balance_ticks += 1
+            stats.guard_blends += raw.balance_scale < 1.0
+        stats.held += held
         return ResidualOutput(
             dq, q_final, dq_raw, contact, raw.problem, raw.solution, held, raw.balance_scale
         )

@@ -85,3 +85,43 @@ def test_box_qp_errors_name_the_problem():
         from dexteleop.collector.residual.proxsuite_box_qp import ProxsuiteBoxQPSolver
 
         ProxsuiteBoxQPSolver(eps_abs=1e-6)
+
+
+# Seeds 0-59 of the ill-conditioned set; 6, 23, 30, 34, 35, 49 and 57 are those on which
+# projected Newton alone stops at a 50-iteration cap short of the optimum.
+_HARD_SEEDS = list(range(0, 60, 4)) + [6, 23, 30, 34, 35, 49, 57]
+
+
+def _objective(qp, x):
+    return 0.5 * x @ qp.H @ x + qp.g @ x
+
+
+def test_box_qp_is_exact_on_ill_conditioned_residual_shaped_qps():
+    from dexteleop.collector.residual.box_qp_instances import ill_conditioned_box_qp
+    from dexteleop.collector.residual.proxsuite_box_qp import ProxsuiteBoxQPSolver
+
+    reference = ProxsuiteBoxQPSolver(eps_abs=1e-12, max_iter=100_000, warm_start=False)
+    solver = BoxQPSolver()
+    conds = []
+    for seed in _HARD_SEEDS:
+        qp = ill_conditioned_box_qp(seed)
+        conds.append(np.linalg.cond(qp.H))
+        res = solver.solve(*qp)
+        assert res.converged, seed
+        f, f_ref = _objective(qp, res.x), _objective(qp, reference.solve(*qp).x)
+        assert f - f_ref <= 1e-6 * abs(f_ref), (seed, f, f_ref)
+        assert kkt_residual(*qp, res.x).primal <= 1e-15
+    # The set reaches the regime it is meant to test.
+    assert max(conds) > 5e7 and np.median(conds) > 1e6
+    assert solver.active_set_calls >= 7
+
+
+def test_box_qp_reports_non_convergence_at_its_caps():
+    from dexteleop.collector.residual.box_qp_instances import ill_conditioned_box_qp
+
+    qp = ill_conditioned_box_qp(6)
+    capped = BoxQPSolver(max_iter=50, active_set_iter=0).solve(*qp)
+    assert not capped.converged
+    exact = BoxQPSolver(max_iter=50).solve(*qp)
+    assert exact.converged
+    assert _objective(qp, exact.x) < _objective(qp, capped.x)
