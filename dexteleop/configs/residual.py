@@ -18,6 +18,7 @@ QP_SOLVERS: tuple[str, ...] = ("box_qp", "proxsuite")
 CONTACT_GROUPINGS: tuple[str, ...] = ("per_hand", "joint")
 STIFFNESS_MODELS: tuple[str, ...] = ("servo", "constant")
 RESIDUAL_JOINT_SETS: tuple[str, ...] = ("hand", "arm_hand")
+BALANCE_TARGETS: tuple[str, ...] = ("load", "constant")
 
 
 @dataclass
@@ -51,9 +52,10 @@ class ResidualConfig:
             transients, and it is still integral (the error, not the residual, is scaled).
         hold_margin: how far [m] the residual may close a fingertip along its normal
             beyond the operator's command to keep a contact at ``f_min`` (at least
-            ``(f_min - f_release) / K_i``). Sized to the tracking error: a Quest fingertip
-            error of ~1 cm that briefly opens the hand must not release the object, an
-            operator who opens the hand further does.
+            ``(f_min - f_release) / K_i``); ``inf`` leaves closing unlimited (the
+            paper). Sized to the tracking error: a Quest fingertip error of ~1 cm that
+            briefly opens the hand must not release the object, an operator who opens the
+            hand further does.
         window_relax: inside the window, return a fingertip's residual towards the
             operator's command as far as the force stays inside the window (True), or hold
             it (False): the residual is only as large as the window needs.
@@ -66,8 +68,23 @@ class ResidualConfig:
             is only applied as far as it keeps every active fingertip's predicted force in
             ``[f_min, f_max]`` (or no further out than force tracking alone would leave it).
         epsilon_torque: deadband on the net torque error [N m].
-        force_target: target net contact force ``F*`` per contact group, world [N].
-        torque_target: target net torque ``tau*`` about the object centre, world [N m].
+        balance_targets: where ``F*``, ``tau*`` come from, one of :data:`BALANCE_TARGETS`:
+            ``"load"`` (default) the held object's load estimated from the tactile readings
+            once the grasp is steady (``ObjectLoadEstimator``: weight plus inertial load of
+            the measured motion), ``"constant"`` the fixed ``force_target``/``torque_target``.
+        force_target: target net contact force ``F*`` per contact group, world [N]
+            (``balance_targets="constant"``).
+        torque_target: target net torque ``tau*`` about the object centre, world [N m]
+            (``balance_targets="constant"``).
+        load_settle_s: how long the same two or more fingertips must be active before the
+            load is estimated [s].
+        load_steady_accel: largest contact-centroid acceleration at which the grasp counts
+            as steady [m/s^2].
+        load_time_constant_s: low-pass time constant of the mass and torque estimates [s].
+        load_accel_ticks: spacing of the second difference of the contact centroid that
+            gives its acceleration [ticks].
+        balance_guard: keep ``l_B`` secondary to the force window (the ``dexteleop``
+            guard, see ``docs/method.md``); False uses the full QP's minimiser as is.
         residual_joints: which joints the QP residual may correct, one of
             :data:`RESIDUAL_JOINT_SETS`: ``"hand"`` (default) the 22 finger joints of each hand
             holding a contact, ``"arm_hand"`` the whole 28-joint arm+hand branch. The paper
@@ -115,6 +132,12 @@ class ResidualConfig:
     epsilon_torque: float = 0.02
     force_target: tuple[float, float, float] = (0.0, 0.0, 0.0)
     torque_target: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    balance_targets: str = "load"
+    load_settle_s: float = 0.3
+    load_steady_accel: float = 1.5
+    load_time_constant_s: float = 0.5
+    load_accel_ticks: int = 3
+    balance_guard: bool = True
     contact_groups: str = "per_hand"
     residual_joints: str = "hand"
     nominal_weight_arm: float = 100.0
@@ -158,6 +181,11 @@ class ResidualConfig:
                 f"residual_joints {self.residual_joints!r} is unknown; "
                 f"valid: {', '.join(RESIDUAL_JOINT_SETS)}"
             )
+        if self.balance_targets not in BALANCE_TARGETS:
+            raise ConfigError(
+                f"balance_targets {self.balance_targets!r} is unknown; "
+                f"valid: {', '.join(BALANCE_TARGETS)}"
+            )
         if self.stiffness_model not in STIFFNESS_MODELS:
             raise ConfigError(
                 f"stiffness_model {self.stiffness_model!r} is unknown; "
@@ -187,8 +215,10 @@ class ResidualConfig:
             "lambda_fb",
             "lambda_tb",
             "epsilon_force",
-            "hold_margin",
             "epsilon_torque",
+            "load_settle_s",
+            "load_steady_accel",
+            "load_time_constant_s",
             "smoothness_weight",
             "slew_scale_arm",
             "slew_scale_hand",
@@ -199,6 +229,10 @@ class ResidualConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ConfigError(f"{name} is {value}; expected a finite value >= 0")
+        if not self.hold_margin >= 0.0:  # inf allowed: unlimited closing
+            raise ConfigError(f"hold_margin is {self.hold_margin}; expected a value >= 0 (or inf)")
+        if self.load_accel_ticks < 1:
+            raise ConfigError(f"load_accel_ticks is {self.load_accel_ticks}; expected >= 1")
         if not self.f_release < self.f_contact:
             raise ConfigError(
                 f"f_release={self.f_release} N must be below f_contact={self.f_contact} N "

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from dexteleop.collector.residual.box_qp import BoxQPResult
 from dexteleop.collector.residual.contact_state import ContactEstimate
+from dexteleop.collector.residual.object_load import LoadTargets, ObjectLoadEstimator
 from dexteleop.collector.residual.qp_solvers import BoxQPBackend, make_box_qp_solver
 from dexteleop.collector.residual.residual_problem import JointLimits, ResidualProblem, ResidualQP
 from dexteleop.configs.residual import ResidualConfig
@@ -61,12 +62,14 @@ class RawResidual(NamedTuple):
         balance_scale: fraction ``s`` of the balance correction the window guard let
             through (1: the full QP's minimiser was used; < 1: a blend with the
             force-tracking minimiser).
+        load: the balance targets of this tick (``balance_targets="load"``), else None.
     """
 
     dq: NDArray[np.float64]
     problem: ResidualQP | None
     solution: BoxQPResult | None
     balance_scale: float = 1.0
+    load: LoadTargets | None = None
 
 
 class ResidualMethod(ABC):
@@ -148,9 +151,19 @@ class QPResidual(ResidualMethod):
         # One persistent solver per variable set (left, right, both) and role (full QP,
         # force-tracking-only QP of the balance guard) so warm starts match.
         self._solvers: dict[tuple[int, int, str], BoxQPBackend] = {}
+        self._load: ObjectLoadEstimator | None = None
 
     def reset(self) -> None:
         self._solvers.clear()
+        if self._load is not None:
+            self._load.reset()
+
+    def _load_targets(self, contact: ContactEstimate) -> LoadTargets | None:
+        if not (self.balance and self.config.balance_targets == "load"):
+            return None
+        if self._load is None or self._load.n_groups != len(contact.groups):
+            self._load = ObjectLoadEstimator(self.config, len(contact.groups))
+        return self._load.update(contact)
 
     def _solver(self, joints: NDArray[np.intp], role: str = "full") -> BoxQPBackend:
         key = (int(joints[0]), int(joints.size), role)
@@ -162,24 +175,33 @@ class QPResidual(ResidualMethod):
 
     def compute(self, q_tele, dq_prev, q_cmd_prev, contact, jacobians) -> RawResidual:
         dq = self.problem.nominal_residual(dq_prev)
+        # Updated on every tick (contact or not) so that a release forgets the object.
+        load = self._load_targets(contact)
         if not contact.active.any():
-            return RawResidual(dq, None, None)
+            return RawResidual(dq, None, None, 1.0, load)
         if jacobians is None:
             raise ConfigError(
                 f"residual method {self.name!r} needs contact Jacobians (10, 3, 56); got None"
             )
+        targets = None if load is None else (load.force, load.torque)
         problem = self.problem.build(
-            q_tele, dq_prev, q_cmd_prev, contact, jacobians, balance=self.balance
+            q_tele,
+            dq_prev,
+            q_cmd_prev,
+            contact,
+            jacobians,
+            balance=self.balance,
+            load_targets=targets,
         )
         qp = problem.qp
         joints = problem.joints
         x0 = dq_prev[joints]
         solution = self._solver(joints).solve(qp.H, qp.g, qp.lower, qp.upper, x0)
         scale = 1.0
-        if problem.local_qp is not None:
+        if problem.local_qp is not None and self.config.balance_guard:
             solution, scale = self._guard_balance(problem, contact, solution, x0)
         dq[joints] = solution.x
-        return RawResidual(dq, problem, solution, scale)
+        return RawResidual(dq, problem, solution, scale, load)
 
     def _guard_balance(
         self,

@@ -226,6 +226,7 @@ class ResidualProblem:
         contact: ContactEstimate,
         jacobians: ArrayLike,
         balance: bool = True,
+        load_targets: tuple[ArrayLike, ArrayLike] | None = None,
     ) -> ResidualQP:
         """Build the QP for this tick.
 
@@ -238,6 +239,8 @@ class ResidualProblem:
             jacobians: (10, 3, 56) contact-point Jacobians at the measured joints [m/rad].
             balance: include the balance term ``l_B`` (method ``dexteleop``) or not
                 (``force_tracking``).
+            load_targets: per-group ``(F*, tau*)``, each (n_groups, 3) [N], [N m] (the load
+                estimate of ``ObjectLoadEstimator``); None: the config's constant targets.
         """
         cfg = self.config
         q_tele = np.asarray(q_tele, dtype=float)
@@ -323,6 +326,12 @@ class ResidualProblem:
             rows.append((-sw[:, None, None] * J).reshape(3 * act.size, n))
             targets.append((sw[:, None] * (Jc[act] + step[act, None] * normals[act])).ravel())
         n_local = len(rows)
+        if load_targets is None:
+            F_star = np.broadcast_to(self.F_target, (n_groups, 3))
+            tau_star = np.broadcast_to(self.tau_target, (n_groups, 3))
+        else:
+            F_star = np.asarray(load_targets[0], dtype=float).reshape(n_groups, 3)
+            tau_star = np.asarray(load_targets[1], dtype=float).reshape(n_groups, 3)
         if balance:
             Kf, Kt = cfg.stiffness, cfg.torque_stiffness
             alpha = cfg.force_gain
@@ -337,8 +346,8 @@ class ResidualProblem:
                 f_meas = contact.forces[idx]
                 F = wg @ f_meas
                 tau = wg @ _cross_rows(contact.lever_arms[idx], f_meas)
-                rF[gi] = deadband(F - self.F_target, cfg.epsilon_force)
-                rT[gi] = deadband(tau - self.tau_target, cfg.epsilon_torque)
+                rF[gi] = deadband(F - F_star[gi], cfg.epsilon_force)
+                rT[gi] = deadband(tau - tau_star[gi], cfg.epsilon_torque)
                 # Net force change per dq, each fingertip through its own stiffness, divided
                 # by the reference K_F so that the row is a displacement (m) like l_F's;
                 # incremental about the applied residual like l_F: A (dq - c) + alpha r / K.

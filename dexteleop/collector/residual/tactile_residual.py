@@ -21,6 +21,7 @@ from dexteleop.collector.residual.contact_state import (
     ContactState,
     ResidualInputError,
 )
+from dexteleop.collector.residual.object_load import LoadTargets
 from dexteleop.collector.residual.residual_method import ResidualMethod, make_residual_method
 from dexteleop.collector.residual.residual_problem import (
     JointLimits,
@@ -65,6 +66,8 @@ class ResidualOutput(NamedTuple):
         held: the method returned a non-finite residual and the previous one was held.
         balance_scale: fraction of the balance correction the force-window guard let
             through (1 without a guard intervention).
+        load: the balance targets ``F*``, ``tau*`` and the held-mass estimate of this tick
+            (``dexteleop`` with ``balance_targets="load"``), else None.
     """
 
     dq: NDArray[np.float64]
@@ -75,6 +78,7 @@ class ResidualOutput(NamedTuple):
     solution: BoxQPResult | None
     held: bool
     balance_scale: float = 1.0
+    load: LoadTargets | None = None
 
 
 @dataclass
@@ -185,7 +189,15 @@ class TactileResidual:
             stats.guard_blends += raw.balance_scale < 1.0
         stats.held += held
         return ResidualOutput(
-            dq, q_final, dq_raw, contact, raw.problem, raw.solution, held, raw.balance_scale
+            dq,
+            q_final,
+            dq_raw,
+            contact,
+            raw.problem,
+            raw.solution,
+            held,
+            raw.balance_scale,
+            raw.load,
         )
 
     def compute_input(self, inp: ResidualInput) -> ResidualOutput:

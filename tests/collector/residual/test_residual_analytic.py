@@ -133,6 +133,7 @@ def test_balance_deadband():
         force_gain=1.0,
         stiffness_model="constant",
         lambda_fb=2e3,
+        balance_targets="constant",  # F* = 0: the deadband math on a fixed target
     )
     # Net force 0.4 N < eps: no balance error, so dexteleop == force_tracking == 0.
     f, p = _pinch(3.0, 3.4)
