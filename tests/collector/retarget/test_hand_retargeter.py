@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 
 import numpy as np
@@ -9,6 +10,7 @@ import pytest
 from retarget_testutils import human_from_robot
 
 from dexteleop.collector.retarget.hand_retargeter import HandRetargeter
+from dexteleop.collector.tracking.hand_joints import openxr_joint_index
 from dexteleop.errors import TrackingError
 
 
@@ -21,6 +23,7 @@ def _targets(rt, q, scale=1.2, shift=0.0):
 def test_gradient_matches_finite_differences(side):
     rt = HandRetargeter(side)
     rng = np.random.default_rng(0)
+    past_delta = []
     for trial in range(4):
         q_ref = rng.uniform(rt.lower, rt.upper)
         tg = _targets(rt, q_ref)
@@ -31,6 +34,7 @@ def test_gradient_matches_finite_differences(side):
         w[5] = rt.preset.w_high  # a projected-pair weight too
         tg = tg._replace(weights=w)
         ev = rt.compute_cost(q, tg, q_last)
+        past_delta.append(bool((ev.errors > rt.preset.huber_delta).any()))
         h = 1e-6
         fd = np.empty(22)
         for i in range(22):
@@ -41,7 +45,10 @@ def test_gradient_matches_finite_differences(side):
             ) / (2 * h)
         np.testing.assert_allclose(ev.gradient, fd, rtol=1e-5, atol=1e-10)
         assert np.all(np.linalg.eigvalsh(ev.hessian) > 0)
-    assert (ev.errors > rt.preset.huber_delta).any() or trial == 3
+    # Both branches of the Huber loss were differentiated: the large-perturbation trials
+    # have errors past delta, the small ones none.
+    assert past_delta[1] and past_delta[3]
+    assert not all(past_delta)
 
 
 def test_regulariser_gradient():
@@ -69,7 +76,35 @@ def test_round_trip_fingertips_within_5mm(side):
         errors.extend(
             np.linalg.norm(rt.kinematics.fingertips(res.q) - rt.kinematics.fingertips(q), axis=1)
         )
-    assert np.median(errors) < 0.005
+    # Every tip, not only the typical one: p95 within 5 mm too (measured: median 0.7 mm,
+    # p95 2.0 mm, worst 11 mm near the joint limits).
+    assert np.median(errors) < 0.002
+    assert np.percentile(errors, 95) < 0.005
+
+
+def test_huber_loss_limits_the_pull_of_an_outlier_keypoint():
+    """A tracking glitch throws the ring tip 12 cm away. With the Huber loss the vectors to
+    it pull the other fingers little; with plain L2 (a huge delta) they drag them along."""
+    base = HandRetargeter("right", hand_scale=1.2).preset
+    l2 = dataclasses.replace(base, huber_delta=1e3)
+    ring = openxr_joint_index("ring_tip")
+    others = [0, 1, 2, 4]  # thumb, index, middle, pinky
+    rng = np.random.default_rng(5)
+    probe = HandRetargeter("right")
+    mid = 0.5 * (probe.lower + probe.upper)
+    for offset in ([0.12, 0.0, 0.0], [0.0, 0.12, 0.0]):
+        q = np.clip(rng.uniform(mid - 0.3, mid + 0.3), probe.lower, probe.upper)
+        errs = {}
+        for name, preset in (("huber", base), ("l2", l2)):
+            rt = HandRetargeter("right", preset, hand_scale=1.2)
+            x = human_from_robot(rt.kinematics, q, 1.2)
+            x[ring] += offset
+            for _ in range(10):
+                res = rt.retarget(x)
+            tips = rt.kinematics.fingertips(res.q)
+            errs[name] = np.linalg.norm(tips - rt.kinematics.fingertips(q), axis=1)[others]
+        assert errs["huber"].max() < 0.025, (offset, errs)
+        assert errs["huber"].mean() < 0.6 * errs["l2"].mean(), (offset, errs)
 
 
 def test_gauss_newton_reaches_the_slsqp_optimum():
