@@ -256,12 +256,36 @@ class ResidualConfig:
                 raise ConfigError(f"{name} is {value}; expected 3 finite numbers")
 
 
+# The paper's formulation literally (sec. 3.3, eq. 9-17): Delta q over the arm and hand
+# joints, one constant K_F (and K_tau), the whole force error corrected per tick
+# (alpha = 1), closing not limited, an in-window residual held, l_B not guarded. Its F*,
+# tau* are the "target load specifications": the load estimate (see ObjectLoadEstimator).
+PAPER = ResidualConfig(
+    residual_joints="arm_hand",
+    stiffness_model="constant",
+    force_gain=1.0,
+    window_relax=False,
+    hold_margin=math.inf,
+    balance_guard=False,
+)
+
 RESIDUAL_PRESETS: dict[str, ResidualConfig] = {
     "dexteleop": ResidualConfig(),
     "force_tracking": ResidualConfig(method="force_tracking"),
     "pd": ResidualConfig(method="pd"),
     "none": ResidualConfig(method="none"),
     "bimanual_object": ResidualConfig(contact_groups="joint"),
+    "paper": PAPER,
+    # Ablations of the default, one change each (docs/method.md, "Deviations").
+    "balance_only": ResidualConfig(lambda_f=0.0, balance_guard=False),
+    "dexteleop_no_guard": ResidualConfig(balance_guard=False),
+    "dexteleop_arm_hand": ResidualConfig(residual_joints="arm_hand"),
+    "dexteleop_zero_targets": ResidualConfig(balance_targets="constant"),
+    "dexteleop_constant_stiffness": ResidualConfig(stiffness_model="constant"),
+    "dexteleop_alpha1": ResidualConfig(force_gain=1.0),
+    "dexteleop_no_relax": ResidualConfig(window_relax=False),
+    "dexteleop_no_margin": ResidualConfig(hold_margin=math.inf),
+    "force_tracking_arm_hand": ResidualConfig(method="force_tracking", residual_joints="arm_hand"),
 }
 
 

@@ -1,0 +1,36 @@
+"""Residual presets: every preset runs a tick; ``paper`` is the paper's formulation literally."""
+
+import math
+
+import numpy as np
+import pytest
+
+from dexteleop.collector.residual import TactileResidual, default_joint_limits
+from dexteleop.configs.residual import RESIDUAL_PRESETS, ResidualConfig, residual_preset
+from dexteleop.errors import ConfigError
+
+Q = 0.5 * (default_joint_limits().lower + default_joint_limits().upper)
+
+
+@pytest.mark.parametrize("name", sorted(RESIDUAL_PRESETS))
+def test_every_preset_runs_a_tick(name):
+    res = TactileResidual(residual_preset(name))
+    rng = np.random.default_rng(0)
+    J = 0.05 * rng.standard_normal((10, 3, 56))
+    f = np.zeros((10, 3))
+    f[5], f[6] = [0.0, 0.0, 10.0], [0.0, 0.0, -4.0]
+    out = res.compute(Q, Q, f, rng.uniform(-0.05, 0.05, (10, 3)), J)
+    assert np.isfinite(out.q_final).all()
+
+
+def test_paper_preset_is_the_literal_formulation():
+    p = residual_preset("paper")
+    assert p.method == "dexteleop" and p.residual_joints == "arm_hand"
+    assert p.stiffness_model == "constant" and p.force_gain == 1.0
+    assert not p.window_relax and math.isinf(p.hold_margin) and not p.balance_guard
+    default = ResidualConfig()
+    assert default.residual_joints == "hand" and default.balance_guard and default.window_relax
+    # Overrides keep the signature the evaluation relies on.
+    assert residual_preset("paper", f_max=6.0).f_max == 6.0
+    with pytest.raises(ConfigError, match="valid: .*paper"):
+        residual_preset("nope")
