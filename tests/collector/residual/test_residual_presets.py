@@ -32,5 +32,5 @@ def test_paper_preset_is_the_literal_formulation():
     assert default.residual_joints == "hand" and default.balance_guard and default.window_relax
     # Overrides keep the signature the evaluation relies on.
     assert residual_preset("paper", f_max=6.0).f_max == 6.0
-    with pytest.raises(ConfigError, match="valid: .*paper"):
+    with pytest.raises(ConfigError, match=r"valid: .*paper"):
         residual_preset("nope")
