@@ -23,7 +23,13 @@ class OperatorImperfections:
         drop_mean_frames: mean length of a dropout, samples.
         latency_s: delay from the motion to the frame's arrival, s.
         over_closure: closure added while grasping (no haptic feedback: operators
-            squeeze through the object), in closure units (0..1).
+            squeeze through the object), in closure units (1 = from open to the script's
+            full grasp). Calibrated with the residual off (method ``none``) against the
+            paper's only measurement of how hard people squeeze without feedback, the
+            no-residual thumb force on Ball Assembly (31.6 +- 10.5 N):
+            ``benchmarks/calibrate_operator.py`` on operator seeds 100-104 gave 11.7 N at
+            the old 0.15, 20.7 N at 1.0, 28.7 N at 1.25 and 33.7 +- 17.0 N at 1.5, the
+            closest; frozen at 1.5 before any method was evaluated.
     """
 
     fingertip_noise_m: float = 0.01
@@ -34,7 +40,7 @@ class OperatorImperfections:
     drop_probability: float = 0.02
     drop_mean_frames: float = 3.0
     latency_s: float = 0.045
-    over_closure: float = 0.15
+    over_closure: float = 1.5
 
     def __post_init__(self) -> None:
         for name in (

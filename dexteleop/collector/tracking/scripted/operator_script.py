@@ -64,10 +64,15 @@ class OperatorScript:
     Attributes:
         hands: keyframes per side, strictly increasing in time.
         name: a label for logs.
+        over_closure_scale: factor on the operator's ``over_closure`` for this task: how
+            hard people squeeze without feedback depends on the task (the paper's
+            no-residual thumb force is 31.6 N on Ball Assembly, 15.6 N on Stir in Cup);
+            ``over_closure`` is calibrated on Ball Assembly (scale 1).
     """
 
     hands: dict[Side, Sequence[HandKeyframe]]
     name: str = "script"
+    over_closure_scale: float = 1.0
 
     def __post_init__(self) -> None:
         for side, kfs in self.hands.items():

@@ -112,7 +112,7 @@ class ScriptedOperator(TrackingSource):
             return HandFrame.untracked(side)
         wrist, grasp = sample
         # Over-closure: ramps in with the closure, so an open hand is not affected.
-        extra = imp.over_closure * min(1.0, grasp.closure / 0.2)
+        extra = imp.over_closure * self.script.over_closure_scale * min(1.0, grasp.closure / 0.2)
         grasp = grasp.with_closure(grasp.closure + extra)
         P, Q, radii = self.model.compute_joints(grasp, side)
         e = self._wrist_err[side]

@@ -62,6 +62,9 @@ _PINCH_RING_LITTLE = 1.0
 # palm) cuts the cup's drift on closing from ~3 cm to ~0.5 cm (seed 0), but with the
 # 0.03 m lift the cup then sits on the table too often for stage 1.
 _CUP_GRIP_SHIFT = (0.0, 0.0, 0.0)
+# The operator's over-closure on Stir in Cup relative to Ball Assembly's (where
+# ``OperatorImperfections.over_closure`` is calibrated); see ``OperatorScript``.
+STIR_OVER_CLOSURE_SCALE = 1.0
 
 
 def rest_position(side: Side) -> tuple[float, float, float]:
@@ -409,4 +412,4 @@ def stir_in_cup_script(
         "left": [_kf(tt * d, p, qq, g, lab) for tt, p, qq, g, lab in left_steps],
         "right": [_kf(tt * d, p, qq, g, lab) for tt, p, qq, g, lab in right_steps],
     }
-    return OperatorScript(hands, "stir_in_cup")
+    return OperatorScript(hands, "stir_in_cup", over_closure_scale=STIR_OVER_CLOSURE_SCALE)
