@@ -63,8 +63,15 @@ _PINCH_RING_LITTLE = 1.0
 # 0.03 m lift the cup then sits on the table too often for stage 1.
 _CUP_GRIP_SHIFT = (0.0, 0.0, 0.0)
 # The operator's over-closure on Stir in Cup relative to Ball Assembly's (where
-# ``OperatorImperfections.over_closure`` is calibrated); see ``OperatorScript``.
-STIR_OVER_CLOSURE_SCALE = 1.0
+# ``OperatorImperfections.over_closure`` is calibrated); see ``OperatorScript``. Calibrated
+# like Ball Assembly's (``benchmarks/calibrate_operator.py --task stir_in_cup``, method
+# ``none``, operator seeds 100-102): the cup hand's thumb gave 5.6, 3.6, 6.6 and
+# 17.6 +- 8.3 N at 0, 0.15, 0.4 and 0.8 closure units against the paper's 15.6 +- 6.6 N,
+# so 0.8 would match (the spoon hand's pinch, 3.0 N, does not depend on it). Not adopted:
+# this script's cup grasp is not yet one a competent operator would make, and under 0.8 it
+# loses the cup with every method (seed 0, ``dexteleop``: stage 1 fails, the cup drops),
+# so the previous 0.15 closure units are kept until the grasp is fixed.
+STIR_OVER_CLOSURE_SCALE = 0.15 / 1.5
 
 
 def rest_position(side: Side) -> tuple[float, float, float]:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -83,7 +85,9 @@ def test_imperfections_match_their_parameters():
     s = _ball_script()
     imp = OperatorImperfections(drop_probability=0.05, latency_s=0.05)
     noisy = ScriptedOperator(s, imp, seed=1, rate_hz=30.0)
-    clean = {f.seq: f for f in ScriptedOperator(s, OperatorImperfections.none()).frames()}
+    # The same squeeze without tracking errors: the difference is the tracking error alone.
+    squeeze_only = dataclasses.replace(OperatorImperfections.none(), over_closure=imp.over_closure)
+    clean = {f.seq: f for f in ScriptedOperator(s, squeeze_only).frames()}
     got = list(noisy.frames())
     n_samples = int(s.duration * 30) + 1
     # Dropped frames: some, and about the configured fraction (bursts of ~3 samples).
