@@ -13,15 +13,17 @@ the force rows pull against gravity on every tick. The real robot does not know 
 the same two or more fingertips active for ``load_settle_s`` and the contact centroid's
 acceleration below ``load_steady_accel``. Then ``m_hat`` is the least-squares mass of the
 net force along ``g - a`` and ``tau_hat`` the net torque, both low-passed with time
-constant ``load_time_constant_s``. The targets are
+constant ``load_time_constant_s``; ``m_hat`` only rises (a support such as the table under
+a touched object lowers the apparent load, nothing steady raises it above the weight).
+The targets are
 
     F* = m_hat (g - a),      tau* = tau_hat
 
 with ``a`` the centroid's acceleration from second differences over ``load_accel_ticks``
 ticks (the inertial load of the measured motion). Until an estimate exists (and after
 every change of the active set for the torque, whose reference point then moves) the
-target is the measured value, i.e. no balance error. The estimate is kept while the group
-holds two or more contacts and forgotten when it holds none (the object was released).
+target is NaN and the group gets no force (torque) balance rows. The estimate is kept
+while the group holds two or more contacts and forgotten when it holds none (released).
 """
 
 from __future__ import annotations
@@ -41,8 +43,9 @@ class LoadTargets(NamedTuple):
     """Balance targets per contact group (world frame).
 
     Attributes:
-        force: (n_groups, 3) ``F*`` [N].
-        torque: (n_groups, 3) ``tau*`` about the group's contact centroid [N m].
+        force: (n_groups, 3) ``F*`` [N]; NaN before a mass estimate.
+        torque: (n_groups, 3) ``tau*`` about the group's contact centroid [N m]; NaN
+            before a torque estimate.
         mass: (n_groups,) estimated held mass ``m_hat`` [kg]; NaN before an estimate.
         acceleration: (n_groups, 3) contact-centroid acceleration used for the inertial
             load [m/s^2] (zero until enough steady ticks).
@@ -129,11 +132,20 @@ class ObjectLoadEstimator:
             )
             if steady[gi]:
                 m_obs = max(float(F @ load_dir) / float(load_dir @ load_dir), 0.0)
-                st.mass = m_obs if np.isnan(st.mass) else st.mass + self._rate * (m_obs - st.mass)
+                # Rises only: a support (the table under a touched object) can carry part of
+                # the weight and lower the apparent load, nothing steady raises it above the
+                # weight. Estimated on the table, the mass would read ~0 and F* would hold
+                # the grasp down during the lift.
+                if np.isnan(st.mass):
+                    st.mass = m_obs
+                elif m_obs > st.mass:
+                    st.mass += self._rate * (m_obs - st.mass)
                 st.torque = (
                     tau.copy() if st.torque is None else st.torque + self._rate * (tau - st.torque)
                 )
             mass[gi] = st.mass
-            force[gi] = F if np.isnan(st.mass) else st.mass * load_dir
-            torque[gi] = tau if st.torque is None else st.torque
+            # NaN: no estimate yet, the group gets no balance rows (rather than rows that
+            # freeze the net force at whatever transient it has while the grasp closes).
+            force[gi] = np.nan if np.isnan(st.mass) else st.mass * load_dir
+            torque[gi] = np.nan if st.torque is None else st.torque
         return LoadTargets(force, torque, mass, accel, steady)

@@ -240,7 +240,8 @@ class ResidualProblem:
             balance: include the balance term ``l_B`` (method ``dexteleop``) or not
                 (``force_tracking``).
             load_targets: per-group ``(F*, tau*)``, each (n_groups, 3) [N], [N m] (the load
-                estimate of ``ObjectLoadEstimator``); None: the config's constant targets.
+                estimate of ``ObjectLoadEstimator``; a NaN row drops that group's force or
+                torque rows); None: the config's constant targets.
         """
         cfg = self.config
         q_tele = np.asarray(q_tele, dtype=float)
@@ -346,8 +347,13 @@ class ResidualProblem:
                 f_meas = contact.forces[idx]
                 F = wg @ f_meas
                 tau = wg @ _cross_rows(contact.lever_arms[idx], f_meas)
-                rF[gi] = deadband(F - F_star[gi], cfg.epsilon_force)
-                rT[gi] = deadband(tau - tau_star[gi], cfg.epsilon_torque)
+                # A NaN target (no load estimate yet) drops that half of the group's rows.
+                has_F = bool(np.isfinite(F_star[gi]).all())
+                has_T = bool(np.isfinite(tau_star[gi]).all())
+                if has_F:
+                    rF[gi] = deadband(F - F_star[gi], cfg.epsilon_force)
+                if has_T:
+                    rT[gi] = deadband(tau - tau_star[gi], cfg.epsilon_torque)
                 # Net force change per dq, each fingertip through its own stiffness, divided
                 # by the reference K_F so that the row is a displacement (m) like l_F's;
                 # incremental about the applied residual like l_F: A (dq - c) + alpha r / K.
@@ -358,11 +364,11 @@ class ResidualProblem:
                 A_Fc = -np.einsum("i,ij->j", wk / Kf, Jc[idx])
                 A_tau = -np.einsum("i,ijl,ilk->jk", wk / Kt, skew, J_g)
                 A_tauc = -np.einsum("i,ijl,il->j", wk / Kt, skew, Jc[idx])
-                if cfg.lambda_fb > 0.0:
+                if cfg.lambda_fb > 0.0 and has_F:
                     s = np.sqrt(cfg.lambda_fb)
                     rows.append(s * A_F)
                     targets.append(s * (alpha * rF[gi] / Kf - A_Fc))
-                if cfg.lambda_tb > 0.0:
+                if cfg.lambda_tb > 0.0 and has_T:
                     s = np.sqrt(cfg.lambda_tb)
                     rows.append(s * A_tau)
                     targets.append(s * (alpha * rT[gi] / Kt - A_tauc))

@@ -218,7 +218,8 @@ def test_qp_solution_is_kkt_optimal_on_random_ticks():
 def test_balance_guard_blends_towards_force_tracking_within_the_window():
     """dexteleop = x_F + s (x_full - x_F), no predicted force further out than with x_F."""
     rng = np.random.default_rng(11)
-    cfg = ResidualConfig(method="dexteleop", contact_groups="joint")
+    # Constant targets: every tick has balance rows (load targets need a steady grasp first).
+    cfg = ResidualConfig(method="dexteleop", contact_groups="joint", balance_targets="constant")
     res = TactileResidual(cfg)
     scales = []
     for k in range(10):
