@@ -106,7 +106,8 @@ def run_episode(preset: str, trial: int, operator_seed: int, extra_s: float = 2.
                 F = w @ contact.forces[idx]
                 tau = w @ np.cross(contact.lever_arms[idx], contact.forces[idx])
                 f_err.append(float(np.linalg.norm(F - load.force[RIGHT])))
-                t_err.append(float(np.linalg.norm(tau - load.torque[RIGHT])))
+                if np.isfinite(load.torque[RIGHT]).all():  # NaN until a torque estimate
+                    t_err.append(float(np.linalg.norm(tau - load.torque[RIGHT])))
         result = task.stages(states)
         stats = dataclasses.asdict(teleop.residual.stats)
     touching = thumb[thumb > 0.2]

@@ -226,3 +226,34 @@ def test_load_targets_estimate_the_held_weight_and_reach_zero_balance_error():
     # Released: the estimate is forgotten.
     load = est.update(state.compute(np.zeros((10, 3)), p))
     assert np.isnan(load.mass[1])
+
+
+def test_mass_estimate_only_rises_and_no_balance_rows_before_it():
+    """On the table the fingers feel no weight; after the lift they do. A later support
+    (set down) must not lower the estimate, and before any estimate there are no rows."""
+    cfg = ResidualConfig()
+    state = ContactState(cfg)
+    est = ObjectLoadEstimator(cfg, 2)
+    m = 0.2
+    f, p = _couple(5.0)
+    for _ in range(30):  # resting on the table: net fingertip force ~0
+        load = est.update(state.compute(f, p))
+    assert load.mass[1] == pytest.approx(0.0, abs=1e-12)
+    lifted = f.copy()
+    lifted[THUMB] += 0.5 * m * GRAVITY
+    lifted[INDEX] += 0.5 * m * GRAVITY
+    for _ in range(120):  # lifted and held still: 4 time constants
+        load = est.update(state.compute(lifted, p))
+    assert load.mass[1] == pytest.approx(m, rel=0.01)
+    for _ in range(60):  # set down: the table takes the weight again
+        load = est.update(state.compute(f, p))
+    assert load.mass[1] == pytest.approx(m, rel=0.01)
+    # Through the residual: the first ticks of a grasp have l_F rows only.
+    res = TactileResidual(cfg)
+    J = _couple_jacobians()
+    first = res.compute(Q_MID, Q_MID, lifted, p, J)
+    assert first.problem.local_qp is None and first.problem.rows.shape[0] == 6
+    assert np.isnan(first.load.force[1]).all()
+    for _ in range(30):
+        out = res.compute(Q_MID, Q_MID, lifted, p, J)
+    assert out.problem.local_qp is not None and out.problem.rows.shape[0] == 6 + 3 + 3
