@@ -108,6 +108,7 @@ class DexTeleopBimanual(Robot):
         self._last_tick_wall: float | None = None
         self._stages: Any = None  # incremental stage detector of the simulated task
         self._last_forces: NDArray[np.float64] | None = None
+        self._forces_fresh = False  # a tactile reading was taken since the last command
         self._fault: str | None = None
         self._safety_log: list[dict[str, Any]] = []
         self._home = np.zeros(NUM_JOINTS)
@@ -314,6 +315,7 @@ class DexTeleopBimanual(Robot):
             norm = np.linalg.norm(forces, axis=1, keepdims=True)
             forces = forces * np.minimum(1.0, cfg.saturation / np.maximum(norm, 1e-12))
         self._last_forces = forces
+        self._forces_fresh = True
         return forces, points
 
     def send_action(self, action: dict[str, Any]) -> dict[str, float]:
@@ -348,6 +350,11 @@ class DexTeleopBimanual(Robot):
         prev = self.limiter.previous
         prev = prev.copy() if prev is not None else self.backend.joint_positions()
         limited = self.limiter.apply(q)
+        if self._last_forces is None or not self._forces_fresh:
+            # No tactile reading since the last command (a replay sends actions without
+            # observing): read one, or the fingertip-force hold would act on stale forces.
+            self.read_tactile()
+        self._forces_fresh = False
         safe, events = self.safety.check(prev, limited, self._last_forces)
         for e in events:
             self._log_safety(e.kind, e.side, e.value, e.detail)
