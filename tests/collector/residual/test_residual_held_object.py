@@ -14,12 +14,12 @@ import numpy as np
 
 from dexteleop.collector.residual import ContactJacobians, TactileResidual
 from dexteleop.collector.residual.contact_state import readings_from_observation
+from dexteleop.collector.tracking.scripted.scripted_grasp import grasp_waypoints, interpolate
 from dexteleop.configs.residual import ResidualConfig
 from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig
 from dexteleop.robots.dexteleop_bimanual import JOINT_KEYS
 from dexteleop.robots.models.robot_kinematics import RobotKinematics
 from dexteleop.robots.sim.tasks import make_task
-from dexteleop.robots.sim.tasks.scripted_grasp import grasp_waypoints, interpolate
 
 RIGHT = 1  # contact group of the right hand
 HOLD_S = 1.5  # extra hold after the scripted lift [s]
