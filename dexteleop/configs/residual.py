@@ -256,6 +256,10 @@ class ResidualConfig:
                 raise ConfigError(f"{name} is {value}; expected 3 finite numbers")
 
 
+# Closing beyond the operator's command not limited: 1 m is past any fingertip's travel
+# (finite, so that configs stay JSON-serialisable).
+UNLIMITED_HOLD_MARGIN = 1.0
+
 # The paper's formulation literally (sec. 3.3, eq. 9-17): Delta q over the arm and hand
 # joints, one constant K_F (and K_tau), the whole force error corrected per tick
 # (alpha = 1), closing not limited, an in-window residual held, l_B not guarded. Its F*,
@@ -265,7 +269,7 @@ PAPER = ResidualConfig(
     stiffness_model="constant",
     force_gain=1.0,
     window_relax=False,
-    hold_margin=math.inf,
+    hold_margin=UNLIMITED_HOLD_MARGIN,
     balance_guard=False,
 )
 
@@ -284,7 +288,7 @@ RESIDUAL_PRESETS: dict[str, ResidualConfig] = {
     "dexteleop_constant_stiffness": ResidualConfig(stiffness_model="constant"),
     "dexteleop_alpha1": ResidualConfig(force_gain=1.0),
     "dexteleop_no_relax": ResidualConfig(window_relax=False),
-    "dexteleop_no_margin": ResidualConfig(hold_margin=math.inf),
+    "dexteleop_no_margin": ResidualConfig(hold_margin=UNLIMITED_HOLD_MARGIN),
     "force_tracking_arm_hand": ResidualConfig(method="force_tracking", residual_joints="arm_hand"),
 }
 

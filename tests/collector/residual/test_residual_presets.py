@@ -1,6 +1,7 @@
 """Residual presets: every preset runs a tick; ``paper`` is the paper's formulation literally."""
 
-import math
+import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -27,7 +28,8 @@ def test_paper_preset_is_the_literal_formulation():
     p = residual_preset("paper")
     assert p.method == "dexteleop" and p.residual_joints == "arm_hand"
     assert p.stiffness_model == "constant" and p.force_gain == 1.0
-    assert not p.window_relax and math.isinf(p.hold_margin) and not p.balance_guard
+    assert not p.window_relax and p.hold_margin >= 1.0 and not p.balance_guard
+    json.dumps(dataclasses.asdict(p), allow_nan=False)  # reports serialise presets
     default = ResidualConfig()
     assert default.residual_joints == "hand" and default.balance_guard and default.window_relax
     # Overrides keep the signature the evaluation relies on.
