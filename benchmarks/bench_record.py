@@ -1,10 +1,20 @@
-"""Record-loop benchmark: three 640x480 cameras at 30 fps, and the save time of the episode.
+"""Record-pipeline benchmark: what ``dexteleop-record`` runs, end to end, on the simulator.
 
-Runs one episode of ``--seconds`` (default 60) on the simulated robot with a playback
-teleop (no tracking or residual cost: this measures the recorder, rendering and encoding),
-streaming h264 encoding, and writes JSON to ``benchmarks/results/record.json``.
+Scripted operator -> arm IK + hand retargeting -> ``dexteleop`` tactile residual ->
+simulated robot with contacts -> three cameras (640x480 by default) -> h264 LeRobot dataset
++ MCAP, with the Rerun viewer off, writing an ``.rrd`` (``--rrd_path``) or serving a live
+viewer (``--display_data``, gRPC). It calls the same ``record()`` as the CLI.
 
-Usage: ``python benchmarks/bench_record.py [--seconds 60] [--width 640 --height 480]``
+Reports per run: loop rate, dropped ticks (late ticks + encoder drops), tick p50/p99, the
+control thread's stages (observe, teleop, act, hand-off) and the frame sink's (image wait,
+dataset/MCAP write, viewer log, worker render time), ``.rrd`` size, and the machine's
+load average before and after (the machine may be shared: read the figures with it).
+
+Usage::
+
+    python benchmarks/bench_record.py [--seconds 60] [--viewer none rrd display] [--sync]
+
+JSON goes to ``benchmarks/results/record.json`` (``--output``).
 """
 
 from __future__ import annotations
@@ -13,28 +23,92 @@ import argparse
 import json
 import os
 import platform
-import sys
+import shutil
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests/collector/record"))
 
-from playback_teleop import PlaybackTeleop, PlaybackTeleopConfig
-
-from dexteleop.collector.record.record_loop import RecordLoop
-from dexteleop.datasets.dataset_schema import DatasetSchema
-from dexteleop.datasets.episode_writer import EpisodeWriter
-from dexteleop.robots import (
-    DexTeleopBimanual,
+from dexteleop.collector.config_dexteleop_quest import DexTeleopQuestConfig
+from dexteleop.collector.record.record_cli import record
+from dexteleop.collector.record.record_config import (
+    DexTeleopRecordConfig,
+    RecordDatasetConfig,
+)
+from dexteleop.configs.residual import ResidualConfig
+from dexteleop.robots.config_dexteleop_bimanual import (
     DexTeleopBimanualConfig,
     SimCameraConfig,
 )
 from dexteleop.robots.models.bimanual_constants import CAMERA_NAMES
+
+
+def _ms(values: list[float]) -> dict[str, float]:
+    if not values:
+        return {}
+    a = np.asarray(values) * 1e3
+    return {
+        "p50": round(float(np.percentile(a, 50)), 3),
+        "p99": round(float(np.percentile(a, 99)), 3),
+        "mean": round(float(a.mean()), 3),
+    }
+
+
+def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any]:
+    """One episode of ``args.seconds`` with the given viewer; returns its figures."""
+    root = work / f"ds_{viewer}"
+    rrd = work / f"{viewer}.rrd" if viewer == "rrd" else None
+    cams = {n: SimCameraConfig(args.width, args.height) for n in CAMERA_NAMES[: args.cameras]}
+    cfg = DexTeleopRecordConfig(
+        robot=DexTeleopBimanualConfig(fps=args.fps, cameras=cams, task=args.task),
+        teleop=DexTeleopQuestConfig(
+            source="scripted", fps=args.fps, residual=ResidualConfig(method="dexteleop")
+        ),
+        dataset=RecordDatasetConfig(
+            repo_id="local/bench_record",
+            root=root,
+            fps=args.fps,
+            num_episodes=1,
+            episode_time_s=args.seconds,
+            reset_time_s=0.0,
+        ),
+        display_data=viewer == "display",
+        display_mode="serve",
+        rrd_path=rrd,
+        keyboard=False,
+        status_line=False,
+        async_cameras=not args.sync,
+    )
+    load0 = os.getloadavg()
+    t0 = time.perf_counter()
+    summary = record(cfg)
+    wall = time.perf_counter() - t0
+    load1 = os.getloadavg()
+    ep = summary.episodes[0]
+    out: dict[str, Any] = {
+        "viewer": viewer,
+        "loop_hz": round(ep.loop_hz, 3),
+        "ticks": ep.ticks,
+        "dropped_ticks": ep.dropped,
+        "episode_wall_s": round(ep.duration_s, 3),
+        "tick_ms": _ms(ep.tick_times_s),
+        "control_stage_ms": {k: _ms(v) for k, v in ep.stage_s.items()},
+        "sink_stage_ms": {k: _ms(v) for k, v in summary.sink_stage_s.items()},
+        "saved_frames": summary.saved[0].length if summary.saved else 0,
+        "episode_save_s": round(summary.saved[0].save_time_s, 3) if summary.saved else None,
+        "session_wall_s": round(wall, 3),
+        "rate_warnings": summary.rate_warnings,
+        "load_average_1min_before_after": [round(load0[0], 2), round(load1[0], 2)],
+    }
+    if rrd is not None:
+        out["rrd_bytes"] = rrd.stat().st_size
+        out["rrd_mb_per_min"] = round(rrd.stat().st_size / 1e6 * 60.0 / args.seconds, 2)
+    return out
 
 
 def main() -> None:
@@ -42,72 +116,36 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--width", type=int, default=640)
     ap.add_argument("--height", type=int, default=480)
+    ap.add_argument("--cameras", type=int, default=3, choices=[0, 1, 2, 3])
     ap.add_argument("--fps", type=int, default=30)
-    ap.add_argument("--vcodec", default="h264")
-    ap.add_argument("--encoder-threads", type=int, default=None)
+    ap.add_argument("--task", default="ball_assembly")
+    ap.add_argument(
+        "--viewer", nargs="+", default=["none", "rrd"], choices=["none", "rrd", "display"]
+    )
+    ap.add_argument("--sync", action="store_true", help="render inside the tick (old design)")
     ap.add_argument("--output", type=Path, default=Path("benchmarks/results/record.json"))
     args = ap.parse_args()
 
-    cams = {n: SimCameraConfig(args.width, args.height) for n in CAMERA_NAMES}
-    rcfg = DexTeleopBimanualConfig(fps=args.fps, cameras=cams)
-    root = Path(tempfile.mkdtemp()) / "bench_ds"
-    robot = DexTeleopBimanual(rcfg)
-    robot.connect()
-    teleop = PlaybackTeleop(PlaybackTeleopConfig())
-    teleop.connect()
-    # Camera render cost alone, for the report.
-    t = time.perf_counter()
-    for _ in range(10):
-        for n in cams:
-            robot.sim.render(n)
-    render_ms = (time.perf_counter() - t) / (10 * len(cams)) * 1e3
-
-    writer = EpisodeWriter(
-        "local/bench_record",
-        root,
-        DatasetSchema.from_robot_config(rcfg),
-        args.fps,
-        vcodec=args.vcodec,
-        encoder_threads=args.encoder_threads,
-    )
-    loop = RecordLoop(
-        robot,
-        teleop,
-        writer,
-        fps=args.fps,
-        num_episodes=1,
-        episode_time_s=args.seconds,
-        reset_time_s=0.0,
-        task="benchmark",
-    )
-    res = loop.run_phase(record=True, duration_s=args.seconds, episode=0)
-    frames = writer.pending_frames
-    t = time.perf_counter()
-    saved = writer.save_episode()
-    save_s = time.perf_counter() - t
-    writer.close()
-    robot.disconnect()
-    ticks = np.array(res.tick_times_s) * 1e3
+    work = Path(tempfile.mkdtemp(prefix="bench_record_"))
+    try:
+        runs = [run_once(args, v, work) for v in args.viewer]
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
     out = {
-        "cameras": len(cams),
+        "pipeline": "scripted operator -> arm IK + retargeting -> dexteleop residual -> "
+        "MuJoCo sim with contacts -> cameras -> h264 dataset + MCAP (+ Rerun)",
+        "cameras": args.cameras,
         "image_size": [args.width, args.height],
         "fps_target": args.fps,
-        "vcodec": args.vcodec,
-        "streaming_encoding": True,
-        "encoder_threads": args.encoder_threads,
         "episode_s": args.seconds,
-        "frames": frames,
-        "loop_hz": round(res.loop_hz, 3),
-        "dropped_frames": res.dropped,
-        "tick_ms_p50": round(float(np.percentile(ticks, 50)), 3),
-        "tick_ms_p99": round(float(np.percentile(ticks, 99)), 3),
-        "tick_ms_max": round(float(ticks.max()), 3),
-        "render_ms_per_image": round(render_ms, 3),
-        "episode_save_s": round(save_s, 3),
-        "saved_length": saved.length,
-        "cpu_count": os.cpu_count(),
-        "machine": platform.machine(),
-        "python": platform.python_version(),
+        "task": args.task,
+        "cameras_rendered": "inside the tick" if args.sync else "render worker process",
+        "runs": runs,
+        "machine": {
+            "cpu_count": os.cpu_count(),
+            "machine": platform.machine(),
+            "python": platform.python_version(),
+        },
     }
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(out, indent=2) + "\n")

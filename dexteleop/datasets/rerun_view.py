@@ -9,7 +9,8 @@ Entity layout (see :func:`make_blueprint`):
 - ``world/tactile/{forces,contacts}``: force arrows at the contact points;
 - ``plots/joints/<branch>/<joint>``: ``q_tele`` against ``q_final`` [rad];
 - ``plots/force/<tip>``: ``|f|`` with the ``[f_min, f_max]`` window [N];
-- ``cameras/<camera>``: camera images.
+- ``cameras/<camera>``: camera images, JPEG-compressed (``jpeg_quality``) every
+  ``image_every``-th tick: raw 640x480 frames would be ~0.9 MB each.
 
 Headless use never waits for a display: :func:`open_recording` writes an ``.rrd`` and/or
 serves gRPC for a remote viewer; it spawns a viewer only when asked and a display exists.
@@ -19,6 +20,7 @@ from __future__ import annotations
 
 import logging
 import os
+import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -230,6 +232,7 @@ class RerunView:
         image_every: log images every n-th call of :meth:`log_tick` (images dominate cost).
         geometry: robot geometry (default: the built-in scene).
         fps: tick rate for :meth:`log_tick`'s time line [Hz].
+        jpeg_quality: JPEG quality (1-100) of logged camera images; None logs raw RGB.
     """
 
     def __init__(
@@ -240,6 +243,7 @@ class RerunView:
         image_every: int = 1,
         geometry: RobotGeometry | None = None,
         fps: int = 30,
+        jpeg_quality: int | None = 80,
     ) -> None:
         self.rec = rec
         self.cameras = list(cameras)
@@ -247,6 +251,14 @@ class RerunView:
         self.image_every = image_every
         self.geometry = geometry or RobotGeometry()
         self.fps = fps
+        if jpeg_quality is not None and not 1 <= jpeg_quality <= 100:
+            raise ConfigError(f"jpeg_quality={jpeg_quality}; expected 1-100 or None (raw)")
+        self.jpeg_quality = jpeg_quality
+        self.log_s: list[float] = []  # wall time of each log_tick [s] (benchmarks read it)
+        # Live ticks buffer the plots' rows and send them as columns twice a second: one
+        # call per series instead of 66 log calls per tick.
+        self.series_every = max(1, fps // 2)
+        self._rows: list[tuple[float, int, NDArray, NDArray, NDArray]] = []
         self._tick = 0
         self._log_static()
 
@@ -285,7 +297,9 @@ class RerunView:
         for kind, arch in self.geometry.archetypes(np.asarray(q, float)).items():
             self.rec.log(f"world/robot/{kind}", arch)
 
-    def log_tactile(self, force: NDArray[np.float64], contact: NDArray[np.float64]) -> None:
+    def log_tactile(
+        self, force: NDArray[np.float64], contact: NDArray[np.float64], series: bool = True
+    ) -> None:
         """Force (10, 3) [N] at contact points (10, 3) [m]; plus the force series."""
         force = np.asarray(force, float).reshape(-1, 3)
         contact = np.asarray(contact, float).reshape(-1, 3)
@@ -300,6 +314,8 @@ class RerunView:
         self.rec.log(
             "world/tactile/contacts", rr.Points3D(contact, radii=0.004, labels=list(FINGERTIPS))
         )
+        if not series:
+            return
         for tip, m in zip(FINGERTIPS, mag, strict=True):
             self.rec.log(f"plots/force/{tip}", rr.Scalars([m, self.f_min, self.f_max]))
 
@@ -332,26 +348,85 @@ class RerunView:
         lines = [f"{k}: {v}" for k, v in quality.items()]
         self.rec.log("quality/summary", rr.TextDocument("\n".join(lines)))
 
-    def log_images(self, images: Mapping[str, NDArray[np.uint8]]) -> None:
-        for name, img in images.items():
-            self.rec.log(f"cameras/{name}", rr.Image(img))
+    def log_images(
+        self,
+        images: Mapping[str, NDArray[np.uint8]],
+        jpeg: Mapping[str, bytes] | None = None,
+    ) -> None:
+        """Camera images; ``jpeg`` holds ready JPEG bytes by camera (encoded elsewhere)."""
+        jpeg = jpeg or {}
+        for name in {**images, **jpeg}:
+            if name in jpeg:
+                arch: Any = rr.EncodedImage(contents=jpeg[name], media_type="image/jpeg")
+            elif self.jpeg_quality is not None:
+                arch = rr.Image(images[name]).compress(jpeg_quality=self.jpeg_quality)
+            else:
+                arch = rr.Image(images[name])
+            self.rec.log(f"cameras/{name}", arch)
 
     # ---------------------------------------------------------------- ticks
-    def log_tick(self, observation: Mapping[str, Any], step: TeleopStep, sent: Any = None) -> None:
-        """Log one live control tick (time = tick / fps)."""
+    def log_tick(
+        self,
+        observation: Mapping[str, Any],
+        step: TeleopStep,
+        sent: Any = None,
+        jpeg: Mapping[str, bytes] | None = None,
+    ) -> None:
+        """Log one live control tick (time = tick / fps); ``jpeg``: encoded camera images."""
         from dexteleop.datasets.dataset_schema import CONTACT_KEYS, FORCE_KEYS, JOINT_KEYS
 
-        self.set_time(self._tick / self.fps, self._tick)
-        q = np.fromiter((observation[k] for k in JOINT_KEYS), float, len(JOINT_KEYS))
+        t0 = time.perf_counter()
+        tick = self._tick
+        t = tick / self.fps
         force = np.fromiter((observation[k] for k in FORCE_KEYS), float, len(FORCE_KEYS))
-        contact = np.fromiter((observation[k] for k in CONTACT_KEYS), float, len(CONTACT_KEYS))
-        self.log_robot(q)
-        self.log_tactile(force, contact)
-        self.log_command(step.q_tele, step.q_final)
-        self.log_hands(step.human_joints, step.human_valid)
-        if self._tick % self.image_every == 0:
-            self.log_images({c: observation[c] for c in self.cameras if c in observation})
+        mag = np.linalg.norm(force.reshape(-1, 3), axis=1)
+        self._rows.append((t, tick, np.asarray(step.q_tele), np.asarray(step.q_final), mag))
+        if len(self._rows) >= self.series_every:
+            self.flush_series()
+        # The 3D scene and the cameras at the viewer rate (every image_every-th tick).
+        if tick % self.image_every == 0 or jpeg:
+            self.set_time(t, tick)
+            q = np.fromiter((observation[k] for k in JOINT_KEYS), float, len(JOINT_KEYS))
+            contact = np.fromiter((observation[k] for k in CONTACT_KEYS), float, len(CONTACT_KEYS))
+            self.log_robot(q)
+            self.log_tactile(force, contact, series=False)
+            self.log_hands(step.human_joints, step.human_valid)
+            if jpeg:
+                self.log_images({}, jpeg)
+            else:
+                self.log_images({c: observation[c] for c in self.cameras if c in observation})
         self._tick += 1
+        self.log_s.append(time.perf_counter() - t0)
+
+    def flush_series(self) -> None:
+        """Send the buffered plot rows of live ticks (called by :meth:`log_tick`; call once
+        more at the end of a session)."""
+        rows, self._rows = self._rows, []
+        if not rows:
+            return
+        indexes = [
+            rr.TimeColumn(TIMELINE, duration=[r[0] for r in rows]),
+            rr.TimeColumn("frame", sequence=[r[1] for r in rows]),
+        ]
+        q_tele = np.stack([r[2] for r in rows])
+        q_final = np.stack([r[3] for r in rows])
+        mag = np.stack([r[4] for r in rows])
+        for branch, sl in BRANCHES.items():
+            for j, name in zip(range(sl.start, sl.stop), JOINT_NAMES[sl], strict=True):
+                self.rec.send_columns(
+                    f"plots/joints/{branch}/{name}",
+                    indexes=indexes,
+                    columns=rr.Scalars.columns(
+                        scalars=np.column_stack([q_tele[:, j], q_final[:, j]])
+                    ),
+                )
+        window = np.broadcast_to([self.f_min, self.f_max], (len(rows), 2))
+        for i, tip in enumerate(FINGERTIPS):
+            self.rec.send_columns(
+                f"plots/force/{tip}",
+                indexes=indexes,
+                columns=rr.Scalars.columns(scalars=np.column_stack([mag[:, i], window])),
+            )
 
     def log_frame_arrays(
         self,

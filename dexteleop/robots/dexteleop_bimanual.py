@@ -285,6 +285,13 @@ class DexTeleopBimanual(Robot):
 
     # ------------------------------------------------------------------ runtime
     def get_observation(self) -> dict[str, Any]:
+        obs = self.get_state_observation()
+        for name in self.cameras:
+            obs[name] = self.backend.render(name)
+        return obs
+
+    def get_state_observation(self) -> dict[str, Any]:
+        """The observation without camera images: joints and tactile (what control needs)."""
         self._require_connected()
         assert self.backend is not None
         q = self.backend.joint_positions()
@@ -293,9 +300,28 @@ class DexTeleopBimanual(Robot):
         for i in range(len(FINGERTIPS)):
             obs.update(zip(FORCE_KEYS[i], forces[i].tolist(), strict=True))
             obs.update(zip(CONTACT_KEYS[i], points[i].tolist(), strict=True))
-        for name in self.cameras:
-            obs[name] = self.backend.render(name)
         return obs
+
+    @property
+    def supports_async_images(self) -> bool:
+        """Whether :meth:`request_images` can render the cameras off the control path."""
+        return bool(self.cameras) and hasattr(self.sim, "render_async")
+
+    def request_images(self, frame_index: int, jpeg_quality: int | None = None) -> Any:
+        """Queue the camera images of the current state (call before ``send_action``);
+        returns a ticket whose ``result()`` holds them (simulation: a render worker process
+        with its own MuJoCo context renders them while the control loop steps on)."""
+        self._require_connected()
+        return self.sim.render_async(frame_index, jpeg_quality=jpeg_quality)
+
+    def start_image_worker(self) -> float:
+        """Start the render worker and probe it; returns its render time per frame [s]."""
+        self._require_connected()
+        worker = self.sim.start_render_worker()
+        times = []
+        for k in range(5):
+            times.append(worker.submit(-1 - k, self.sim.data).result().render_s)
+        return float(np.median(times))
 
     def read_tactile(
         self, q: NDArray[np.float64] | None = None

@@ -143,6 +143,11 @@ def _record(
     listener = None
     writer = None
     rec = None
+    viewer = None
+    if not cfg.verbose:
+        from dexteleop.datasets.ffmpeg_log import set_ffmpeg_log_level
+
+        set_ffmpeg_log_level("error")
     try:
         if not robot.is_connected:
             robot.connect()
@@ -164,7 +169,6 @@ def _record(
             encoder_threads=cfg.dataset.encoder_threads,
             dataset_info={"force_window": list(window), "task": task},
         )
-        viewer = None
         if cfg.display_data or cfg.rrd_path is not None:
             from dexteleop.datasets.rerun_view import RerunView, make_blueprint, open_recording
 
@@ -180,7 +184,12 @@ def _record(
             if url:
                 print(f"Rerun: connect a viewer with `rerun --connect {url}`", flush=True)
             viewer = RerunView(
-                rec, cams, window, image_every=cfg.display_image_every, fps=cfg.dataset.fps
+                rec,
+                cams,
+                window,
+                image_every=cfg.display_image_every,
+                fps=cfg.dataset.fps,
+                jpeg_quality=cfg.display_jpeg_quality or None,
             )
         if cfg.keyboard:
             listener = start_keyboard(control)
@@ -197,6 +206,7 @@ def _record(
             control=control,
             status=StatusLine(enabled=cfg.status_line),
             save_untracked=cfg.save_untracked_episodes,
+            async_images=cfg.async_cameras,
         )
 
         def announce(saved: SavedEpisode) -> None:
@@ -233,6 +243,8 @@ def _record(
         if writer is not None:
             steps.append(writer.close)
         if rec is not None:
+            if viewer is not None:
+                steps.append(viewer.flush_series)  # the last buffered plot rows
             steps += [rec.flush, rec.disconnect]  # closes the file sink (.rrd footer)
         if teleop.is_connected:
             steps.append(teleop.disconnect)

@@ -74,7 +74,14 @@ class DexTeleopRecordConfig:
             (gRPC server for a remote viewer) or ``connect`` (to ``display_url``).
         display_url: viewer URL for ``connect`` (``rerun+http://host:9876/proxy``).
         rrd_path: also write everything shown to this ``.rrd`` file.
-        display_image_every: log camera images every n-th tick (images dominate the cost).
+        display_image_every: log camera images every n-th tick (images dominate the cost;
+            3 at 30 Hz is a 10 Hz viewer rate).
+        display_jpeg_quality: JPEG quality (1-100) of the camera images sent to Rerun; 0 sends
+            raw RGB (about 0.9 MB per 640x480 image).
+        async_cameras: render the simulated cameras in a worker process off the control path
+            (false: render inside the control tick, as stock ``lerobot-record`` does).
+        verbose: print the video encoder's own statistics (libx264 prints ~25 lines per
+            stream and episode); otherwise FFmpeg logs only errors.
         keyboard: read keys (right/n next, left/r re-record, esc/q stop) when a TTY exists.
         status_line: print the live status line.
         save_untracked_episodes: save episodes in which no tick had a tracked hand (by
@@ -90,6 +97,9 @@ class DexTeleopRecordConfig:
     display_url: str | None = None
     rrd_path: Path | None = None
     display_image_every: int = 3
+    display_jpeg_quality: int = 80
+    async_cameras: bool = True
+    verbose: bool = False
     keyboard: bool = True
     status_line: bool = True
     save_untracked_episodes: bool = False
@@ -119,5 +129,9 @@ class DexTeleopRecordConfig:
             )
         if self.display_mode == "connect" and not self.display_url:
             raise ConfigError("display_mode='connect' needs --display_url")
+        if not 0 <= self.display_jpeg_quality <= 100:
+            raise ConfigError(
+                f"display_jpeg_quality={self.display_jpeg_quality}; expected 1-100, or 0 for raw"
+            )
         if self.display_image_every < 1:
             raise ConfigError(f"display_image_every={self.display_image_every}; expected >= 1")

@@ -14,11 +14,19 @@ faults, dry-run commands) go to the episode MCAP every tick.
 Ticks follow a fixed schedule; a tick that overruns by more than a whole period skips the
 missed slots (counted as dropped frames, together with any frame the video encoder drops)
 and re-anchors the schedule instead of bursting to catch up.
+
+With a robot that renders its cameras off the control path (``request_images``: the sim's
+render worker process), a tick only reads joints and tactile, queues the images of that
+state and steps; a :class:`FrameSink` thread then completes the frame (waits for its
+images, writes the dataset frame and MCAP, logs the viewer), so rendering, encoding and
+viewer logging never hold up the control step. Before the first episode the loop measures
+the render worker and the machine's load and says plainly when the rate cannot be held.
 """
 
 from __future__ import annotations
 
 import logging
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -28,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from dexteleop.collector.record.episode_control import EpisodeControl
+from dexteleop.collector.record.frame_sink import FrameSink, PendingFrame
 from dexteleop.collector.record.status_line import RecordStatus, StatusLine
 from dexteleop.datasets.dataset_schema import FORCE_KEYS, JOINT_KEYS
 from dexteleop.datasets.episode_writer import EpisodeWriter, SavedEpisode
@@ -48,6 +57,8 @@ class PhaseResult:
     tick_times_s: list[float] = field(default_factory=list)
     paused_ticks: int = 0
     faults: list[dict[str, Any]] = field(default_factory=list)
+    # Control-thread time per stage [s] (observe, teleop, act, hand_off; sync: write, view).
+    stage_s: dict[str, list[float]] = field(default_factory=dict)
 
     @property
     def loop_hz(self) -> float:
@@ -63,6 +74,9 @@ class RecordSummary:
     set_aside: list[str] = field(default_factory=list)  # MCAPs of episodes not saved
     stopped_early: bool = False
     episodes: list[PhaseResult] = field(default_factory=list)
+    # Off the control thread, per frame [s]: image wait, write, view, render (FrameSink).
+    sink_stage_s: dict[str, list[float]] = field(default_factory=dict)
+    rate_warnings: list[str] = field(default_factory=list)
 
 
 class RecordLoop:
@@ -84,6 +98,8 @@ class RecordLoop:
         clock, sleep: time source [s] and sleep, replaceable in tests.
         save_untracked: save an episode in which no tick had a tracked hand (otherwise it
             is set aside: not in the dataset, its MCAP in ``raw/interrupted/``).
+        async_images: render cameras off the control path when the robot can
+            (``request_images``); False renders them inside ``get_observation``.
     """
 
     def __init__(
@@ -103,6 +119,7 @@ class RecordLoop:
         clock: Callable[[], float] = time.perf_counter,
         sleep: Callable[[float], None] = time.sleep,
         save_untracked: bool = False,
+        async_images: bool = True,
     ) -> None:
         self.robot = robot
         self.teleop = teleop
@@ -122,6 +139,62 @@ class RecordLoop:
         self._fault: str | None = None
         self.save_untracked = save_untracked
         self._first_index = 0
+        self.async_images = async_images and bool(getattr(robot, "supports_async_images", False))
+        self._sink: FrameSink | None = None
+        self._ticks_total = 0  # every tick of the session (the viewer's image schedule)
+        self.rate_warnings: list[str] = []
+        self._checked_rate = False
+        self._stage: dict[str, float] = {}
+
+    # ------------------------------------------------------------- pipeline
+    def start(self) -> None:
+        """Start the render worker and frame sink (once) and report whether the machine can
+        hold the rate: render time per frame against the period, and the load average."""
+        if self._sink is not None or not self.async_images:
+            return
+        render_s = float(self.robot.start_image_worker())
+        self._sink = FrameSink(self.writer, self.viewer)
+        n_cams = len(getattr(self.robot, "cameras", {}))
+        logger.info(
+            "cameras render off the control path: %.1f ms per frame (%d cameras) for a "
+            "%.1f ms period",
+            1e3 * render_s,
+            n_cams,
+            1e3 * self.period,
+        )
+        if render_s > 0.9 * self.period:
+            self._warn_rate(
+                f"rendering {n_cams} cameras takes {1e3 * render_s:.1f} ms per frame, more "
+                f"than the {1e3 * self.period:.1f} ms period at {self.fps} Hz: frames will be "
+                "dropped; use fewer or smaller cameras or a lower --dataset.fps"
+            )
+        cores = os.cpu_count() or 1
+        load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
+        if load > cores - 0.5:
+            self._warn_rate(
+                f"the machine is busy (load average {load:.1f} on {cores} cores): the "
+                f"{self.fps} Hz loop may drop ticks"
+            )
+
+    def close(self) -> None:
+        """Finish queued frames and stop the frame sink (the robot owns the render worker)."""
+        sink, self._sink = self._sink, None
+        if sink is not None:
+            sink.close()
+
+    def _warn_rate(self, text: str) -> None:
+        self.rate_warnings.append(text)
+        logger.warning("cannot hold the rate: %s", text)
+
+    def _check_first_second(self, res: PhaseResult) -> None:
+        """After the first second of recording, say so if ticks do not fit the period."""
+        self._checked_rate = True
+        p50 = float(np.median(res.tick_times_s))
+        if res.dropped or p50 > 0.8 * self.period:
+            self._warn_rate(
+                f"first second: {res.dropped} dropped ticks, median tick {1e3 * p50:.1f} ms "
+                f"for a {1e3 * self.period:.1f} ms period at {self.fps} Hz"
+            )
 
     # ----------------------------------------------------------------- session
     def run(self) -> RecordSummary:
@@ -131,6 +204,21 @@ class RecordLoop:
         self._first_index = done
         target = done + self.num_episodes
         first = True
+        try:
+            self.start()
+            summary = self._run_episodes(summary, done, target, first)
+        finally:
+            sink = self._sink
+            self.close()
+            if sink is not None:
+                summary.sink_stage_s = sink.stage_s
+            summary.rate_warnings = list(self.rate_warnings)
+        self.status_line.end_line()
+        return summary
+
+    def _run_episodes(
+        self, summary: RecordSummary, done: int, target: int, first: bool
+    ) -> RecordSummary:
         while done < target:
             if not first:
                 # Sim scenes reset right before each episode (also with no reset period), so
@@ -180,7 +268,6 @@ class RecordLoop:
                 if self.control.quit:
                     summary.stopped_early = True
                     break
-        self.status_line.end_line()
         return summary
 
     def _quality(self) -> Any | None:
@@ -235,6 +322,7 @@ class RecordLoop:
         quality = self._quality() if record else None
         warned: set[str] = set()
         n_ticks = round(duration_s * self.fps)
+        self.start()
         t_start = self.clock()
         deadline = t_start
         while res.ticks < n_ticks and not self.control.end_phase:
@@ -247,6 +335,10 @@ class RecordLoop:
                     res.faults.append({"tick": res.ticks - 1, "detail": self._fault})
             t1 = self.clock()
             res.tick_times_s.append(t1 - t0)
+            for k, v in self._stage.items():
+                res.stage_s.setdefault(k, []).append(v)
+            if record and not self._checked_rate and res.ticks == self.fps:
+                self._check_first_second(res)
             if step is not None:
                 # Gesture events are already in the episode MCAP (written with the step).
                 self.control.on_gestures(step.events)
@@ -273,9 +365,11 @@ class RecordLoop:
                 self._warn_live(quality, elapsed, warned)
                 status.quality = quality.status_text() if quality.degraded() else ""
             self.status_line.update(status)
+        res.duration_s = self.clock() - t_start
+        if self._sink is not None:
+            self._sink.flush()  # every frame of the phase is in the writer before a save
         if record and self.writer is not None:
             res.dropped += self.writer.video_dropped_frames
-        res.duration_s = self.clock() - t_start
         status.dropped = res.dropped
         self.status_line.update(status, force=True)
         return res
@@ -307,9 +401,27 @@ class RecordLoop:
                 self.teleop.disengage()
             else:
                 self.teleop.engage()
-        obs = self.robot.get_observation()
+        c = self.clock
+        t0 = c()
+        sink = self._sink
+        ticket = None
+        if sink is not None:
+            obs = self.robot.get_state_observation()
+            view_images = self.viewer is not None and self._ticks_total % self._image_every == 0
+            if (record and self.writer is not None) or view_images:
+                # Queued before the step: the images show the state this observation reads.
+                ticket = self.robot.request_images(
+                    self._ticks_total,
+                    jpeg_quality=getattr(self.viewer, "jpeg_quality", None)
+                    if view_images
+                    else None,
+                )
+        else:
+            obs = self.robot.get_observation()
+        t1 = c()
         self.teleop.send_feedback(obs)
         action = self.teleop.get_action()
+        t2 = c()
         step = getattr(self.teleop, "last_step", None)
         if step is None:
             try:
@@ -332,10 +444,31 @@ class RecordLoop:
         sent = self.robot.send_action(action)
         drain = getattr(self.robot, "drain_hardware_log", None)
         hardware = drain() if callable(drain) else []
-        if record and self.writer is not None:
-            if fault is None:
-                self.writer.add_frame(obs, step, self.task)
-            self.writer.log_hardware(hardware)
-        if self.viewer is not None:
-            self.viewer.log_tick(obs, step, sent)
+        t3 = c()
+        self._ticks_total += 1
+        stage = {"observe": t1 - t0, "teleop": t2 - t1, "act": t3 - t2}
+        if sink is not None:
+            # The sink adds images to its own copy; the caller keeps reading floats only. It
+            # also writes the hardware records, so that one thread writes the episode MCAP.
+            sink.put(
+                PendingFrame(
+                    dict(obs), step, sent, ticket, record, self.task, fault is None, hardware
+                )
+            )
+            stage["hand_off"] = c() - t3
+        else:
+            if record and self.writer is not None:
+                if fault is None:
+                    self.writer.add_frame(obs, step, self.task)
+                self.writer.log_hardware(hardware)
+            t4 = c()
+            if self.viewer is not None:
+                self.viewer.log_tick(obs, step, sent)
+            stage["write"] = t4 - t3
+            stage["view"] = c() - t4
+        self._stage = stage
         return step, obs
+
+    @property
+    def _image_every(self) -> int:
+        return max(1, int(getattr(self.viewer, "image_every", 1)))

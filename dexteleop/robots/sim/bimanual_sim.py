@@ -13,6 +13,7 @@ from dexteleop.robots.models.bimanual_constants import (
     TACTILE_PAD_SITES,
 )
 from dexteleop.robots.models.bimanual_scene import TACTILE_SENSOR_DIM
+from dexteleop.robots.sim.camera_render_worker import CameraRenderWorker, RenderTicket
 from dexteleop.robots.sim.sim_task import SimTask
 
 
@@ -55,6 +56,7 @@ class BimanualSim:
         self._steps_done = 0
         self._ticks = 0
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._render_worker: CameraRenderWorker | None = None
         self.camera_sizes = dict(camera_sizes or {})
         for name in self.camera_sizes:
             if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name) < 0:
@@ -145,8 +147,29 @@ class BimanualSim:
         renderer.update_scene(self.data, camera=camera)
         return renderer.render()
 
+    # ---------------------------------------------------- rendering off the control path
+    def start_render_worker(self) -> CameraRenderWorker:
+        """Start (once) the child process that renders the cameras for :meth:`render_async`."""
+        if self._render_worker is None:
+            worker = CameraRenderWorker(self.model, self.camera_sizes)
+            worker.start()
+            self._render_worker = worker
+        return self._render_worker
+
+    @property
+    def render_worker(self) -> CameraRenderWorker | None:
+        return self._render_worker
+
+    def render_async(self, frame_index: int, jpeg_quality: int | None = None) -> RenderTicket:
+        """Queue the cameras' images of the current state (see :class:`CameraRenderWorker`)."""
+        worker = self._render_worker or self.start_render_worker()
+        return worker.submit(frame_index, self.data, jpeg_quality=jpeg_quality)
+
     def close(self) -> None:
-        """Release the offscreen rendering contexts."""
+        """Release the offscreen rendering contexts and the render worker."""
+        if self._render_worker is not None:
+            self._render_worker.close()
+            self._render_worker = None
         for renderer in self._renderers.values():
             renderer.close()
         self._renderers.clear()
