@@ -40,11 +40,15 @@ fi
 
 # Reinstall only when the dependency list changed.
 stamp=.venv/.dexteleop-install-stamp
-want=$(sha256sum pyproject.toml | cut -d' ' -f1)
+want=$(cat pyproject.toml plugins/*/pyproject.toml plugins/*/*/__init__.py | sha256sum | cut -d' ' -f1)
 if [[ ! -f "$stamp" || "$(cat "$stamp")" != "$want" ]]; then
   echo "bootstrap: installing dexteleop and dependencies into .venv (first run takes a few minutes)"
   .venv/bin/python -m pip install --quiet --upgrade pip
   .venv/bin/python -m pip install --quiet -e '.[dev]'
+  # LeRobot plugin entries (lerobot_robot_dexteleop, lerobot_teleoperator_dexteleop): stock
+  # lerobot-record then knows --robot.type=dexteleop_bimanual and --teleop.type=dexteleop_quest.
+  .venv/bin/python -m pip install --quiet --no-deps plugins/lerobot_robot_dexteleop \
+    plugins/lerobot_teleoperator_dexteleop
   echo "$want" > "$stamp"
 fi
 

@@ -40,6 +40,38 @@ class TargetVector:
     contact_distance: float = 0.0
 
 
+FILTER_TARGETS = ("none", "keypoints", "joints")
+
+
+@dataclass(frozen=True)
+class RetargetFilter:
+    """Output smoothing of one hand (a One-Euro filter, reset when tracking is lost).
+
+    Attributes:
+        target: ``keypoints`` (the 26 hand-local joints before retargeting, m), ``joints``
+            (the 22 solved joint angles, rad) or ``none``.
+        min_cutoff: cutoff at rest [Hz].
+        beta: cutoff increase per unit speed [Hz per m/s or per rad/s].
+        d_cutoff: cutoff of the speed estimate [Hz].
+    """
+
+    target: str = "none"
+    min_cutoff: float = 1.0
+    beta: float = 0.0
+    d_cutoff: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.target not in FILTER_TARGETS:
+            raise ConfigError(
+                f"retarget filter target {self.target!r}; expected one of {FILTER_TARGETS}"
+            )
+        if not (self.min_cutoff > 0 and self.d_cutoff > 0 and self.beta >= 0):
+            raise ConfigError(
+                f"retarget filter: min_cutoff={self.min_cutoff}, d_cutoff={self.d_cutoff} "
+                f"(expected > 0 Hz), beta={self.beta} (expected >= 0)"
+            )
+
+
 @dataclass(frozen=True)
 class RetargetPreset:
     """Target vectors and cost parameters of the DexPilot-style hand retargeter.
@@ -55,6 +87,7 @@ class RetargetPreset:
         max_iter: solver iteration cap per frame.
         tol: step size [rad, inf-norm] at which the solver stops.
         ftol: relative cost decrease per iteration at which the solver stops.
+        filter: output smoothing under tracking noise (see :class:`RetargetFilter`).
     """
 
     name: str
@@ -67,6 +100,7 @@ class RetargetPreset:
     max_iter: int = 20
     tol: float = 1e-3
     ftol: float = 1e-4
+    filter: RetargetFilter = RetargetFilter()
 
     def __post_init__(self) -> None:
         if not self.vectors:

@@ -1,22 +1,29 @@
-"""Datasets: LeRobot schema and crash-safe episode writing, MCAP raw streams, Hub push, Rerun."""
+"""Datasets: LeRobot schema and crash-safe episode writing, MCAP raw streams, Hub push, Rerun.
 
-from dexteleop.datasets.dataset_schema import DatasetSchema, frame_arrays
-from dexteleop.datasets.episode_writer import (
-    EpisodeWriter,
-    RepairReport,
-    SavedEpisode,
-    read_episode_records,
-    repair_dataset,
-)
-from dexteleop.datasets.teleop_step import TeleopStep
+Names are imported on first use (the episode writer loads LeRobot; the MCAP and schema
+modules do not).
+"""
 
-__all__ = [
-    "DatasetSchema",
-    "EpisodeWriter",
-    "RepairReport",
-    "SavedEpisode",
-    "TeleopStep",
-    "frame_arrays",
-    "read_episode_records",
-    "repair_dataset",
-]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "DatasetSchema": "dexteleop.datasets.dataset_schema",
+    "frame_arrays": "dexteleop.datasets.dataset_schema",
+    "EpisodeWriter": "dexteleop.datasets.episode_writer",
+    "RepairReport": "dexteleop.datasets.episode_writer",
+    "SavedEpisode": "dexteleop.datasets.episode_writer",
+    "read_episode_records": "dexteleop.datasets.episode_writer",
+    "repair_dataset": "dexteleop.datasets.episode_writer",
+    "TeleopStep": "dexteleop.datasets.teleop_step",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -15,7 +15,9 @@ from pathlib import Path
 from lerobot.robots.config import RobotConfig
 from lerobot.teleoperators.config import TeleoperatorConfig
 
-import dexteleop.robots  # noqa: F401  (registers --robot.type=dexteleop_bimanual)
+# Importing the config modules registers --robot.type=dexteleop_bimanual and
+# --teleop.type=dexteleop_quest with LeRobot's config registries.
+import dexteleop.collector.config_dexteleop_quest  # noqa: F401
 from dexteleop.errors import ConfigError
 from dexteleop.robots.config_dexteleop_bimanual import DexTeleopBimanualConfig
 

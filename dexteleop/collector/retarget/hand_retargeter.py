@@ -28,6 +28,7 @@ from scipy.linalg import lapack
 
 from dexteleop.collector.retarget.hand_kinematics import HandKinematics
 from dexteleop.collector.retarget.keypoint_vectors import KeypointVectors
+from dexteleop.collector.retarget.one_euro_filter import OneEuroFilter
 from dexteleop.collector.tracking.hand_joints import NUM_OPENXR_JOINTS, openxr_joint_index
 from dexteleop.configs.retarget_presets import (
     DEFAULT_RETARGET_PRESET,
@@ -177,6 +178,11 @@ class HandRetargeter:
         self._contact = np.array([v.contact_distance for v in vecs])
         self._eye = np.eye(NUM_HAND_JOINTS)
 
+        f = self.preset.filter
+        self.filter = (
+            OneEuroFilter(f.min_cutoff, f.beta, f.d_cutoff) if f.target != "none" else None
+        )
+        self.filter_target = f.target
         self.num_failures = 0
         self.last_failure: str | None = None
         self.reset(q_init)
@@ -189,6 +195,13 @@ class HandRetargeter:
             raise ConfigError(f"q has shape {q0.shape} or non-finite values; expected (22,) rad")
         self.q_last = np.clip(q0, self.lower, self.upper)
         self.projected = np.zeros(self.num_vectors, dtype=bool)
+        self.reset_filter()
+
+    def reset_filter(self) -> None:
+        """Restart the output filter (call when tracking of this hand is lost): the next
+        frame passes unsmoothed instead of blending with a pose from before the gap."""
+        if self.filter is not None:
+            self.filter.reset()
 
     # ---- pure pieces ------------------------------------------------------------------------
     def compute_human_vectors(self, joints_local: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -340,12 +353,15 @@ class HandRetargeter:
         return SolveResult(q_out, float(res.fun), int(res.nit), res.status == 0)
 
     # ---- the per-frame entry point ---------------------------------------------------------
-    def retarget(self, joints_local: ArrayLike) -> RetargetResult:
+    def retarget(self, joints_local: ArrayLike, dt: float = 1.0 / 30.0) -> RetargetResult:
         """Retarget one frame of (26, 3) hand-local OpenXR joint positions [m].
 
         Warm-starts from and regularises towards the last solution, and updates the
         projection state. A solver failure (or non-finite input) returns the last good
-        solution with ``ok=False``, counted in :attr:`num_failures` and logged.
+        solution with ``ok=False``, counted in :attr:`num_failures` and logged. With the
+        preset's filter on, ``dt`` [s] is the time since the previous frame; a keypoint
+        filter smooths the input, a joint filter the returned ``q`` (the solver keeps
+        warm-starting from its own unfiltered solution, so the filter adds no lag to it).
 
         Raises:
             TrackingError: when ``joints_local`` does not have shape (26, 3).
@@ -359,6 +375,8 @@ class HandRetargeter:
         try:
             if not np.isfinite(x).all():
                 raise SolverError("input joints contain NaN or inf")
+            if self.filter is not None and self.filter_target == "keypoints":
+                x = self.filter(x, dt)
             targets = self.compute_targets(self.compute_human_vectors(x), self.projected)
             result = self.solve(self.q_last, targets, self.q_last)
             if not np.isfinite(result.q).all():
@@ -375,8 +393,12 @@ class HandRetargeter:
             return RetargetResult(self.q_last.copy(), float("nan"), 0, False, False, self.projected)
         self.q_last = result.q
         self.projected = targets.projected
+        q_out = result.q
+        if self.filter is not None and self.filter_target == "joints":
+            # A convex blend of in-limit solutions stays inside the limits.
+            q_out = self.filter(result.q, dt)
         return RetargetResult(
-            result.q.copy(),
+            q_out.copy(),
             result.cost,
             result.iterations,
             result.converged,
