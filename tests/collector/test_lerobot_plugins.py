@@ -24,8 +24,16 @@ def plugin_site(tmp_path_factory) -> Path:
     target = tmp_path_factory.mktemp("plugin_site")
     proc = subprocess.run(
         [
-            sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-index",
-            "--no-build-isolation", "--target", str(target),
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--no-deps",
+            "--no-index",
+            "--no-build-isolation",
+            "--target",
+            str(target),
             *(str(REPO / "plugins" / p) for p in PLUGINS),
         ],
         capture_output=True,

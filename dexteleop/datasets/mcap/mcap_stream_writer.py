@@ -1,6 +1,8 @@
 """Write raw streams (tracking, episode events, and later any channel) to an MCAP file.
 
-JSON messages with JSON Schema schemas (Foxglove reads them). Other recorders add their
+JSON messages with JSON Schema schemas (Foxglove reads them). Tracking frames are also
+written as Foxglove's well-known ``foxglove.SceneUpdate`` on ``/tracking/hands_scene``
+(``foxglove_scene=True``), so Foxglove's 3D panel draws the hands. Other recorders add their
 own channels with :meth:`McapStreamWriter.add_channel` and :meth:`McapStreamWriter.write`
 (tactile forces, teleop command, residual, ...).
 
@@ -20,6 +22,11 @@ from mcap.writer import CompressionType, Writer
 
 from dexteleop.collector.tracking.episode_event import EpisodeEvent
 from dexteleop.collector.tracking.tracking_frame import TrackingFrame
+from dexteleop.datasets.mcap.foxglove_scene import (
+    SCENE_TOPIC,
+    SCENE_UPDATE_SCHEMA,
+    frame_to_scene_update,
+)
 from dexteleop.datasets.mcap.tracking_codec import (
     EVENT_SCHEMA,
     EVENT_TOPIC,
@@ -29,6 +36,7 @@ from dexteleop.datasets.mcap.tracking_codec import (
     HEAD_TOPIC,
     event_to_message,
     frame_to_messages,
+    stamp,
 )
 from dexteleop.errors import RecordingError
 
@@ -43,10 +51,15 @@ class McapStreamWriter:
         path: output file (parent folders are created).
         chunk_size: bytes per compressed chunk; small chunks lose less on a crash, B.
         compression: ``"zstd"``, ``"lz4"`` or ``"none"``.
+        foxglove_scene: also write each tracking frame's hands as a ``foxglove.SceneUpdate``.
     """
 
     def __init__(
-        self, path: str | Path, chunk_size: int = 256 * 1024, compression: str = "zstd"
+        self,
+        path: str | Path,
+        chunk_size: int = 256 * 1024,
+        compression: str = "zstd",
+        foxglove_scene: bool = True,
     ) -> None:
         comp = {
             "zstd": CompressionType.ZSTD,
@@ -68,6 +81,7 @@ class McapStreamWriter:
         self._t0: tuple[float, float] | None = None  # (t_monotonic, t_wall) at first message
         self._last_ns = 0
         self.messages_written = 0
+        self.foxglove_scene = foxglove_scene
 
     # -- generic channels ------------------------------------------------------------
     def add_channel(self, topic: str, schema: dict[str, Any]) -> int:
@@ -128,8 +142,13 @@ class McapStreamWriter:
             self.add_channel(HEAD_TOPIC, HEAD_SCHEMA)
             for t in HAND_TOPICS.values():
                 self.add_channel(t, HAND_SCHEMA)
+            if self.foxglove_scene:
+                self.add_channel(SCENE_TOPIC, SCENE_UPDATE_SCHEMA)
         for topic, msg in frame_to_messages(frame):
             self.write(topic, msg, frame.t_monotonic, frame.t_wall, frame.seq)
+        if self.foxglove_scene:
+            scene = frame_to_scene_update(frame, stamp(frame.t_wall))
+            self.write(SCENE_TOPIC, scene, frame.t_monotonic, frame.t_wall, frame.seq)
 
     def write_event(self, event: EpisodeEvent) -> None:
         """Write an episode event."""

@@ -19,6 +19,7 @@ from dexteleop.datasets.mcap import (
     McapStreamWriter,
     record_source,
 )
+from dexteleop.datasets.mcap.foxglove_scene import SCENE_TOPIC
 from dexteleop.errors import RecordingError
 
 
@@ -77,7 +78,7 @@ def test_file_is_standard_mcap_with_json_schemas(tmp_path, frames):
         reader = make_reader(f)
         summary = reader.get_summary()
         topics = {c.topic: c for c in summary.channels.values()}
-        assert set(topics) == {HEAD_TOPIC, EVENT_TOPIC, *HAND_TOPICS.values()}
+        assert set(topics) == {HEAD_TOPIC, EVENT_TOPIC, SCENE_TOPIC, *HAND_TOPICS.values()}
         for c in topics.values():
             schema = summary.schemas[c.schema_id]
             assert c.message_encoding == "json" and schema.encoding == "jsonschema"
@@ -85,7 +86,7 @@ def test_file_is_standard_mcap_with_json_schemas(tmp_path, frames):
         assert summary.schemas[topics[HEAD_TOPIC].schema_id].name == "foxglove.PoseInFrame"
         times = [m.log_time for _, _, m in reader.iter_messages(log_time_order=False)]
     assert times == sorted(times)
-    assert summary.statistics.message_count == 10 * 3 + 1
+    assert summary.statistics.message_count == 10 * 4 + 1  # head, hands, hands scene
 
 
 def test_seek_and_paced_replay(tmp_path, frames):
