@@ -58,7 +58,9 @@ def vector_errors(preset: Any, q: np.ndarray, clean: np.ndarray, scale: float) -
     human = np.array([rt.compute_human_vectors(f) for f in clean])
     err = np.linalg.norm(robot - human, axis=2)[SETTLE:] * 1e3
     vecs = preset.vectors
-    wrist = [k for k, v in enumerate(vecs) if v.human_origin == "wrist" and v.human_task.endswith("_tip")]
+    wrist = [
+        k for k, v in enumerate(vecs) if v.human_origin == "wrist" and v.human_task.endswith("_tip")
+    ]
     thumb = [k for k, v in enumerate(vecs) if v.project]
     far = np.linalg.norm(human[SETTLE:, thumb], axis=2) > preset.d_escape
     return {

@@ -287,6 +287,7 @@ class DexTeleopQuest(Teleoperator):
         self._feedback = None
         self._human_joints = np.zeros((2, 26, 3))
         self._tracked = dict.fromkeys(SIDES, False)
+        self._last_hand_t: dict[str, float | None] = dict.fromkeys(SIDES, None)
         self._frame_time = 0.0
         self.engaged = False
         self.ticks = 0
@@ -343,6 +344,9 @@ class DexTeleopQuest(Teleoperator):
         for i, side in enumerate(SIDES):
             hand = world.hand(side) if world is not None else None
             if hand is None or not hand.usable:
+                if self._tracked[side]:
+                    # A pose from before the gap must not blend into the first one after it.
+                    self.retargeters[side].reset_filter()
                 self._tracked[side] = False
                 continue
             valid[i] = True
@@ -359,6 +363,11 @@ class DexTeleopQuest(Teleoperator):
             ik = self.arm_ik[side].solve(T_palm, q_ref[arm])
             self._q_tele[arm] = ik.q
             local = compute_hand_frame(hand.joint_positions, side, hand.joint_quats_wxyz)
-            result = self.retargeters[side].retarget(local.to_local(hand.joint_positions))
+            dt = now - self._last_hand_t[side] if self._last_hand_t[side] is not None else 0.0
+            self._last_hand_t[side] = now
+            rt = self.retargeters[side]
+            result = rt.retarget(
+                local.to_local(hand.joint_positions), dt=dt or 1.0 / self.config.fps
+            )
             self._q_tele[HAND_SLICES[side]] = result.q
         return valid

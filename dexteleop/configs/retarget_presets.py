@@ -168,10 +168,19 @@ def _pip_vectors(weight: float) -> tuple[TargetVector, ...]:
 # leave about 1 cm between the two frames.
 PINCH_DISTANCE = 0.01
 
+# Joint-space One-Euro smoothing of the solved hand (benchmarks/bench_retarget_filter.py):
+# with 1 cm tracking noise it brings the largest one-frame joint jump on the real sequence
+# from 1.27 rad to 0.27 rad, for about 100 ms of lag. Chosen on noise seed 0, then frozen.
+SMOOTH_JOINTS = RetargetFilter("joints", min_cutoff=1.0, beta=0.05, d_cutoff=1.0)
+
 RETARGET_PRESETS: dict[str, RetargetPreset] = {
-    "dexpilot": RetargetPreset("dexpilot", _tip_vectors(PINCH_DISTANCE)),
+    "dexpilot": RetargetPreset("dexpilot", _tip_vectors(PINCH_DISTANCE), filter=SMOOTH_JOINTS),
     "dexpilot_pip": RetargetPreset(
-        "dexpilot_pip", _tip_vectors(PINCH_DISTANCE) + _pip_vectors(0.5)
+        "dexpilot_pip", _tip_vectors(PINCH_DISTANCE) + _pip_vectors(0.5), filter=SMOOTH_JOINTS
+    ),
+    # No output filter: lowest latency, for clean tracking (and the solver's own tests).
+    "dexpilot_pip_unfiltered": RetargetPreset(
+        "dexpilot_pip_unfiltered", _tip_vectors(PINCH_DISTANCE) + _pip_vectors(0.5)
     ),
 }
 DEFAULT_RETARGET_PRESET = "dexpilot_pip"

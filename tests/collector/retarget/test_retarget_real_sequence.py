@@ -18,7 +18,9 @@ def run(human_sequence):
     local = np.stack([to_hand_local(f, "right") for f in human_sequence])
     calib = OperatorCalibration()
     scale = calib.calibrate_hand("right", local[0])
-    rt = HandRetargeter("right", hand_scale=scale)
+    # The solver itself (project-and-escape snaps included); the output filter has its own
+    # tests in test_one_euro_filter.py.
+    rt = HandRetargeter("right", "dexpilot_pip_unfiltered", hand_scale=scale)
     k = next(
         i for i, v in enumerate(rt.preset.vectors) if v.project and v.human_task == "index_tip"
     )

@@ -46,7 +46,11 @@ class RobotHandPreview:
     ) -> None:
         self.side: Side = side
         self.model = HumanHandModel(operator_scale)
-        self.retargeter = HandRetargeter(side, hand_scale=robot_hand_scale)
+        # Settled poses: the output filter does not change where the solver settles, only
+        # how fast the output gets there, so the preview runs the solver unfiltered.
+        self.retargeter = HandRetargeter(
+            side, "dexpilot_pip_unfiltered", hand_scale=robot_hand_scale
+        )
         kin = self.retargeter.kinematics
         self._tips = [kin.keypoint_index(f"{f}_fingertip") for f in FINGERS]
         self._distal = [kin.keypoint_index(DISTAL_BODIES[f]) for f in FINGERS]
