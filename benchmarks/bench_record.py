@@ -23,6 +23,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import shutil
 import tempfile
 import time
@@ -85,10 +86,14 @@ def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any
         async_cameras=not args.sync,
     )
     load0 = os.getloadavg()
+    ru0 = resource.getrusage(resource.RUSAGE_SELF)
+    ch0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     summary = record(cfg)
     wall = time.perf_counter() - t0
     load1 = os.getloadavg()
+    ru1 = resource.getrusage(resource.RUSAGE_SELF)
+    ch1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     ep = summary.episodes[0]
     out: dict[str, Any] = {
         "viewer": viewer,
@@ -102,6 +107,26 @@ def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any
         "saved_frames": summary.saved[0].length if summary.saved else 0,
         "episode_save_s": round(summary.saved[0].save_time_s, 3) if summary.saved else None,
         "session_wall_s": round(wall, 3),
+        # CPU demand, independent of how busy the machine is: recorder process (control,
+        # sink, encoder and Rerun threads) and the render worker (a child process).
+        "cpu_s": {
+            "recorder": round(ru1.ru_utime + ru1.ru_stime - ru0.ru_utime - ru0.ru_stime, 2),
+            "render_worker": round(ch1.ru_utime + ch1.ru_stime - ch0.ru_utime - ch0.ru_stime, 2),
+        },
+        "cpu_cores_used": round(
+            (
+                ru1.ru_utime
+                + ru1.ru_stime
+                - ru0.ru_utime
+                - ru0.ru_stime
+                + ch1.ru_utime
+                + ch1.ru_stime
+                - ch0.ru_utime
+                - ch0.ru_stime
+            )
+            / wall,
+            2,
+        ),
         "rate_warnings": summary.rate_warnings,
         "load_average_1min_before_after": [round(load0[0], 2), round(load1[0], 2)],
     }

@@ -145,9 +145,17 @@ def _record(
     rec = None
     viewer = None
     if not cfg.verbose:
+        # Quiet unless asked: libx264's per-stream statistics and the Hugging Face datasets
+        # progress bars LeRobot shows at every episode save.
         from dexteleop.datasets.ffmpeg_log import set_ffmpeg_log_level
 
         set_ffmpeg_log_level("error")
+        try:
+            import datasets  # LeRobot's dataset backend
+
+            datasets.disable_progress_bars()
+        except ImportError:
+            pass
     try:
         if not robot.is_connected:
             robot.connect()
