@@ -84,7 +84,6 @@ def test_stock_lerobot_record_without_discover_flags(
         "--dataset.num_episodes=1",
         "--dataset.episode_time_s=1",
         "--dataset.reset_time_s=0",
-        "--dataset.single_task=pick up the ball",
         "--dataset.push_to_hub=false",
         "--display_data=false",
     ]
@@ -92,3 +91,25 @@ def test_stock_lerobot_record_without_discover_flags(
     assert proc.returncode == 0, proc.stderr[-3000:]
     ds = LeRobotDataset("local/plugins", root=root)
     assert ds.meta.robot_type == "dexteleop_bimanual" and ds.num_frames >= 20
+    # No --dataset.single_task: the simulated task's instruction is the task text.
+    assert ds[0]["task"] == "Pick up the ball and place it in the holder."
+
+
+def test_single_task_default_keeps_an_explicit_text() -> None:
+    from types import SimpleNamespace
+
+    from dexteleop.robots.config_dexteleop_bimanual import DexTeleopBimanualConfig
+    from dexteleop.robots.record_task_default import fill_single_task
+
+    robot = DexTeleopBimanualConfig(cameras={}, task="stir_in_cup")
+    empty = SimpleNamespace(robot=robot, dataset=SimpleNamespace(single_task=""))
+    fill_single_task(empty)
+    assert empty.dataset.single_task and "stir" in empty.dataset.single_task.lower()
+    given = SimpleNamespace(robot=robot, dataset=SimpleNamespace(single_task="mine"))
+    fill_single_task(given)
+    assert given.dataset.single_task == "mine"
+    no_task = SimpleNamespace(
+        robot=DexTeleopBimanualConfig(cameras={}), dataset=SimpleNamespace(single_task="")
+    )
+    fill_single_task(no_task)
+    assert no_task.dataset.single_task == ""

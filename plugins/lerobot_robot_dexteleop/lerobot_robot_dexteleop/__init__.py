@@ -8,3 +8,8 @@ from dexteleop.robots.config_dexteleop_bimanual import DexTeleopBimanualConfig
 from dexteleop.robots.dexteleop_bimanual import DexTeleopBimanual
 
 __all__ = ["DexTeleopBimanual", "DexTeleopBimanualConfig"]
+
+# lerobot-record: --dataset.single_task defaults to the simulated task's instruction.
+from dexteleop.robots.record_task_default import install_single_task_default
+
+install_single_task_default()
