@@ -91,6 +91,9 @@ class CapturingWriter:
     def add_frame(self, observation, step, task) -> None:
         self.frames.append(dict(observation))
 
+    def log_hardware(self, records) -> None:
+        pass
+
 
 def test_record_loop_stores_each_frame_with_the_images_of_its_state(robot) -> None:
     """End to end through the loop: re-render every recorded joint state and compare."""
