@@ -129,3 +129,33 @@ def test_record_loop_stores_each_frame_with_the_images_of_its_state(robot) -> No
             np.testing.assert_array_equal(obs[name], ref[name])
         heads.append(obs["head"])
     assert any(not np.array_equal(heads[0], h) for h in heads[1:])
+
+
+class _SlowCamerasRobot:
+    """A robot whose render worker is too slow for the rate (start-up probe only)."""
+
+    supports_async_images = True
+
+    def __init__(self) -> None:
+        self.cameras = {"head": object()}
+
+    def start_image_worker(self) -> float:
+        return 0.05  # 50 ms per frame against a 33 ms period
+
+
+def test_start_up_says_when_the_rate_cannot_be_held(caplog) -> None:
+    loop = RecordLoop(
+        _SlowCamerasRobot(),
+        None,
+        None,
+        fps=30,
+        num_episodes=1,
+        episode_time_s=1.0,
+        reset_time_s=0.0,
+        task="t",
+    )
+    with caplog.at_level("WARNING"):
+        loop.start()
+    loop.close()
+    assert any("50.0 ms per frame" in w and "33.3 ms period" in w for w in loop.rate_warnings)
+    assert "cannot hold the rate" in caplog.text
