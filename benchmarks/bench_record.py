@@ -25,6 +25,8 @@ import os
 import platform
 import resource
 import shutil
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -149,13 +151,28 @@ def main() -> None:
     )
     ap.add_argument("--sync", action="store_true", help="render inside the tick (old design)")
     ap.add_argument("--output", type=Path, default=Path("benchmarks/results/record.json"))
+    ap.add_argument("--one", default=None, help=argparse.SUPPRESS)  # child: one viewer run
     args = ap.parse_args()
 
-    work = Path(tempfile.mkdtemp(prefix="bench_record_"))
-    try:
-        runs = [run_once(args, v, work) for v in args.viewer]
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
+    if args.one is not None:
+        # One recording session per process, as a user runs it (and Rerun's gRPC server
+        # is never started in a process that already closed another recording).
+        work = Path(tempfile.mkdtemp(prefix="bench_record_"))
+        try:
+            result = run_once(args, args.one, work)
+        finally:
+            shutil.rmtree(work, ignore_errors=True)
+        args.output.write_text(json.dumps(result))
+        return
+    runs = []
+    for viewer in args.viewer:
+        with tempfile.NamedTemporaryFile(suffix=".json") as tmp:
+            child = [sys.executable, __file__, "--one", viewer, "--output", tmp.name]
+            child += ["--seconds", str(args.seconds), "--width", str(args.width)]
+            child += ["--height", str(args.height), "--cameras", str(args.cameras)]
+            child += ["--fps", str(args.fps), "--task", args.task] + (["--sync"] * args.sync)
+            subprocess.run(child, check=True)
+            runs.append(json.loads(Path(tmp.name).read_text()))
     out = {
         "pipeline": "scripted operator -> arm IK + retargeting -> dexteleop residual -> "
         "MuJoCo sim with contacts -> cameras -> h264 dataset + MCAP (+ Rerun)",
