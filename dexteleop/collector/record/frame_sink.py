@@ -21,7 +21,6 @@ from typing import Any
 
 from dexteleop.datasets.episode_writer import EpisodeWriter
 from dexteleop.datasets.teleop_step import TeleopStep
-from dexteleop.errors import RecordingError
 
 
 @dataclass
@@ -110,10 +109,10 @@ class FrameSink:
 
     def _raise_error(self) -> None:
         if self._error is not None:
+            # The original exception: callers handle a full disk (OSError) or a recording
+            # error exactly as they would from a write on the control thread.
             err, self._error = self._error, None
-            if isinstance(err, RecordingError):
-                raise err
-            raise RecordingError(f"writing frames failed: {err!r}") from err
+            raise err
 
     def _run(self) -> None:
         while True:
