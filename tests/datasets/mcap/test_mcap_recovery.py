@@ -22,6 +22,8 @@ def frames():
 
 
 def _write(path, frames, chunk_size=8192, **kw):
+    # The tracking channels only (3 messages per frame): the recovery arithmetic counts them.
+    kw.setdefault("foxglove_scene", False)
     with McapStreamWriter(path, chunk_size=chunk_size, **kw) as w:
         for f in frames:
             w.write_frame(f)

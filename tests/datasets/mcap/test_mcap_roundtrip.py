@@ -113,7 +113,8 @@ def test_seek_and_paced_replay(tmp_path, frames):
 
 @pytest.mark.parametrize("damage", ["truncate", "flip"])
 def test_damaged_file_reports_where_and_replays_the_rest(tmp_path, frames, damage):
-    path = _write(tmp_path / "d.mcap", frames, chunk_size=8192)
+    # Tracking channels only (no Foxglove scene channel): the damage lands as planned.
+    path = _write(tmp_path / "d.mcap", frames, chunk_size=8192, foxglove_scene=False)
     data = bytearray(path.read_bytes())
     cut = len(data) // 2
     if damage == "truncate":
