@@ -1,0 +1,84 @@
+"""Named presets of ``dexteleop-train``: LeRobot training flags for a known scale.
+
+A preset is a list of ``lerobot-train`` flags. ``dexteleop-train --preset=NAME`` applies
+them first; any flag given on the command line replaces the preset's value for that key.
+
+- ``gpu``: the full-scale run (LeRobot's diffusion defaults for the network, images
+  resized to 240x320, batch 64, 100k steps), for one GPU or several through
+  ``accelerate launch``.
+- ``cpu_small``: the reduced-scale recipe of ``docs/policies.md`` (a small U-Net, 64x64
+  images, a few hundred steps on a laptop-class CPU).
+- ``cpu_tiny``: the test scale (a few steps, seconds on one CPU core).
+
+Every preset uses MIN_MAX normalisation for the tactile environment state (LeRobot's
+diffusion defaults leave ``ENV`` features unnormalised, and forces are in newtons).
+"""
+
+from __future__ import annotations
+
+from dexteleop.errors import ConfigError
+
+NORMALIZATION = (
+    '--policy.normalization_mapping={"VISUAL": "MEAN_STD", "STATE": "MIN_MAX", '
+    '"ENV": "MIN_MAX", "ACTION": "MIN_MAX"}'
+)
+"""Applied by every preset (and by ``dexteleop-train`` without a preset)."""
+
+TRAIN_PRESETS: dict[str, tuple[str, ...]] = {
+    "gpu": (
+        "--policy.resize_shape=[240,320]",
+        "--batch_size=64",
+        "--steps=100000",
+        "--save_freq=20000",
+        "--log_freq=200",
+        "--num_workers=8",
+        "--policy.num_inference_steps=10",
+    ),
+    "cpu_small": (
+        "--policy.device=cpu",
+        "--policy.pretrained_backbone_weights=null",
+        "--policy.use_group_norm=true",
+        "--policy.horizon=16",
+        "--policy.n_action_steps=8",
+        "--policy.drop_n_last_frames=7",
+        "--policy.down_dims=[64,128,256]",
+        "--policy.diffusion_step_embed_dim=64",
+        "--policy.spatial_softmax_num_keypoints=16",
+        "--policy.resize_shape=[64,64]",
+        "--policy.num_inference_steps=10",
+        "--batch_size=16",
+        "--steps=400",
+        "--save_freq=400",
+        "--log_freq=25",
+        "--num_workers=0",
+    ),
+    "cpu_tiny": (
+        "--policy.device=cpu",
+        "--policy.pretrained_backbone_weights=null",
+        "--policy.use_group_norm=true",
+        "--policy.horizon=8",
+        "--policy.n_action_steps=4",
+        "--policy.drop_n_last_frames=3",
+        "--policy.down_dims=[16,32]",
+        "--policy.diffusion_step_embed_dim=16",
+        "--policy.spatial_softmax_num_keypoints=4",
+        "--policy.resize_shape=[32,32]",
+        "--policy.num_train_timesteps=10",
+        "--policy.num_inference_steps=4",
+        "--batch_size=4",
+        "--steps=4",
+        "--save_freq=4",
+        "--log_freq=1",
+        "--num_workers=0",
+    ),
+}
+
+
+def train_preset(name: str) -> tuple[str, ...]:
+    """The flags of preset ``name``; raises :class:`ConfigError` listing the valid names."""
+    try:
+        return TRAIN_PRESETS[name]
+    except KeyError:
+        raise ConfigError(
+            f"unknown training preset {name!r}; expected one of {sorted(TRAIN_PRESETS)}"
+        ) from None
