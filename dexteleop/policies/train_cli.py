@@ -204,6 +204,8 @@ def run_training(argv: Sequence[str]) -> Path:
     from lerobot.configs.train import TrainPipelineConfig
     from lerobot.scripts import lerobot_train
 
+    import dexteleop.envs  # noqa: F401  (registers --env.type=dexteleop)
+
     args, options = build_train_args(argv)
     datasets = None
     if options["datasets"] is not None:

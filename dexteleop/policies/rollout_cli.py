@@ -1,0 +1,198 @@
+"""``dexteleop-rollout``: run a trained policy on the simulated robot over randomised trials.
+
+Per trial ``k``: the environment resets to trial ``k`` (per-trial physics and start), the
+policy acts every control tick from the observation (optionally corrected by the tactile
+residual, :class:`~dexteleop.policies.residual_safety_layer.ResidualSafetyLayer`), until
+every stage passed or ``--env.episode_length`` steps. Each trial is recorded as an
+episode of a dexteleop dataset (``teleop.q_tele`` = the policy's action, ``teleop.dq`` =
+the residual, ``action`` = what was sent; the stages reached in the episode metadata),
+and the per-stage success over the trials is printed as a table.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dexteleop.datasets.teleop_step import TeleopStep
+from dexteleop.errors import DexTeleopError
+from dexteleop.policies.rollout_config import DexTeleopRolloutConfig
+from dexteleop.policies.stage_table import StageSuccess, format_stage_table, stage_success
+
+logger = logging.getLogger(__name__)
+
+ROLLOUT_JSON = "meta/dexteleop_rollout.json"
+
+
+@dataclass
+class RolloutReport:
+    """What a rollout session did.
+
+    Attributes:
+        label: row name of the table.
+        summary: per-stage success over the trials.
+        trials: per trial: index, steps, stages reached, wall time [s].
+        dataset_root: where the rollouts were recorded (None if not).
+        steps_per_s: control steps per wall-clock second (policy + sim + recording).
+    """
+
+    label: str
+    summary: StageSuccess
+    trials: list[dict[str, Any]] = field(default_factory=list)
+    dataset_root: Path | None = None
+    steps_per_s: float = 0.0
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "label": self.label,
+            **self.summary.as_dict(),
+            "table": format_stage_table([self.summary]),
+            "trials_detail": self.trials,
+            "dataset_root": str(self.dataset_root) if self.dataset_root else None,
+            "steps_per_s": self.steps_per_s,
+        }
+
+
+def default_label(uses_tactile: bool, residual_method: str) -> str:
+    name = "policy (tactile)" if uses_tactile else "policy (no tactile)"
+    return name if residual_method == "none" else f"{name} + residual {residual_method}"
+
+
+def rollout(cfg: DexTeleopRolloutConfig) -> RolloutReport:
+    """Run ``cfg.n_trials`` trials; returns the report (also written next to the dataset)."""
+    from dexteleop.datasets.dataset_schema import DatasetSchema
+    from dexteleop.datasets.episode_writer import EpisodeWriter
+    from dexteleop.envs.dexteleop_env import DexTeleopEnv
+    from dexteleop.errors import ConfigError
+    from dexteleop.policies.policy_runner import PolicyRunner
+    from dexteleop.policies.residual_safety_layer import ResidualSafetyLayer
+    from dexteleop.robots.models.bimanual_constants import NUM_FINGERTIPS
+
+    if cfg.policy is None:
+        raise ConfigError("no policy: pass --policy.path=<checkpoint>/pretrained_model")
+    runner = PolicyRunner(cfg.policy)
+    e = cfg.env
+    env = DexTeleopEnv(
+        task=str(e.task),
+        fps=e.fps,
+        cameras=dict(e.cameras),
+        trial_seed=e.trial_seed,
+        render_camera=e.render_camera,
+        render_size=(e.render_width, e.render_height),
+    )
+    safety = ResidualSafetyLayer(cfg.residual) if cfg.residual.method != "none" else None
+    label = cfg.label or default_label(runner.uses_tactile, cfg.residual.method)
+    writer = None
+    root = cfg.dataset.resolved_root() if cfg.dataset.record else None
+    results: list[dict[str, Any]] = []
+    trials: list[dict[str, Any]] = []
+    total_steps, t_session = 0, time.perf_counter()
+    try:
+        if root is not None:
+            schema = DatasetSchema({n: (c.height, c.width) for n, c in e.cameras.items()})
+            writer = EpisodeWriter(
+                cfg.dataset.repo_id,
+                root,
+                schema,
+                e.fps,
+                robot_type=env.robot.name,
+                vcodec=cfg.dataset.vcodec,
+                dataset_info={
+                    "force_window": [cfg.residual.f_min, cfg.residual.f_max],
+                    "task": env.task_description,
+                    "rollout": {
+                        "policy": str(cfg.policy.pretrained_path),
+                        "residual": cfg.residual.method,
+                        "tactile": runner.uses_tactile,
+                    },
+                },
+            )
+        for k in range(cfg.first_trial, cfg.first_trial + cfg.n_trials):
+            t0 = time.perf_counter()
+            obs, info = env.reset(seed=k)
+            runner.reset()
+            if safety is not None:
+                safety.reset()
+            steps = 0
+            for steps in range(1, e.episode_length + 1):  # noqa: B007
+                raw = env.last_robot_observation
+                q_policy = runner.act(obs, env.task_description)
+                if safety is not None:
+                    out = safety.apply(q_policy, raw)
+                    q_cmd, dq = out.q_final, out.dq
+                    activation = np.asarray(out.contact.weights, dtype=float)
+                else:
+                    q_cmd, dq = q_policy, np.zeros_like(q_policy)
+                    activation = np.asarray(obs["tactile.activation"], dtype=float)
+                if writer is not None:
+                    step = TeleopStep.passthrough(
+                        q_cmd, q_tele=q_policy, dq=dq, activation=activation[:NUM_FINGERTIPS]
+                    )
+                    writer.add_frame(raw, step, env.task_description)
+                obs, _, terminated, truncated, info = env.step(q_cmd)
+                if terminated or truncated:
+                    break
+            result = env.stage_result()
+            results.append(result)
+            meta = env.episode_metadata()
+            if writer is not None:
+                writer.save_episode({**meta, "policy_steps": steps})
+            total_steps += steps
+            wall = time.perf_counter() - t0
+            trial = {"trial": k, "steps": steps, "stages": info["stages"], "wall_s": round(wall, 3)}
+            trials.append(trial)
+            passed = ", ".join(f"{n} {'ok' if p else 'no'}" for n, p in info["stages"].items())
+            print(f"trial {k}: {steps} steps, {wall:.1f} s ; stages {passed}", flush=True)
+    finally:
+        if writer is not None:
+            writer.close()
+        env.close()
+    report = RolloutReport(
+        label,
+        stage_success(label, results),
+        trials,
+        root,
+        total_steps / max(time.perf_counter() - t_session, 1e-9),
+    )
+    text = json.dumps(report.as_dict(), indent=2)
+    if root is not None:
+        (root / ROLLOUT_JSON).write_text(text + "\n")
+    if cfg.output_json is not None:
+        Path(cfg.output_json).parent.mkdir(parents=True, exist_ok=True)
+        Path(cfg.output_json).write_text(text + "\n")
+    return report
+
+
+def _rollout_cli(cfg: DexTeleopRolloutConfig) -> RolloutReport:
+    return rollout(cfg)
+
+
+_rollout_cli.__annotations__["cfg"] = DexTeleopRolloutConfig
+
+
+def main() -> None:
+    """Entry point of ``dexteleop-rollout``."""
+    from lerobot.configs import parser
+    from lerobot.utils.import_utils import register_third_party_plugins
+
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    register_third_party_plugins()
+    try:
+        report = parser.wrap()(_rollout_cli)()
+    except DexTeleopError as e:
+        print(f"dexteleop-rollout: {e}", file=sys.stderr)
+        raise SystemExit(2) from None
+    print(format_stage_table([report.summary]))
+    if report.dataset_root is not None:
+        print(f"rollouts: {report.dataset_root.resolve()} (summary in {ROLLOUT_JSON})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,126 @@
+"""The dexteleop LeRobot environment: keys, trials, stage success, LeRobot's env factory."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dexteleop.envs import DexTeleopEnv, DexTeleopEnvConfig
+from dexteleop.errors import ConfigError
+
+
+@pytest.fixture(scope="module")
+def env() -> DexTeleopEnv:
+    e = DexTeleopEnv("ball_assembly", cameras={"head": (32, 24)})
+    yield e
+    e.close()
+
+
+def test_observations_carry_the_dataset_keys(env: DexTeleopEnv) -> None:
+    from lerobot.envs.utils import preprocess_observation
+
+    from dexteleop.datasets.dataset_schema import DatasetSchema
+    from dexteleop.policies.tactile_view import ENV_STATE, tactile_vector
+
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    batch = preprocess_observation({k: _batch(v) for k, v in obs.items()})
+    schema = DatasetSchema({"head": (24, 32)}).features
+    for key, ft in schema.items():
+        if not key.startswith("observation."):
+            continue
+        assert key in batch, f"{key} missing from the env's observation"
+        shape = tuple(ft["shape"])
+        expected = (1, shape[2], shape[0], shape[1]) if ft["dtype"] == "video" else (1, *shape)
+        assert tuple(batch[key].shape) == expected, key
+    np.testing.assert_array_equal(
+        batch[ENV_STATE][0].numpy(),
+        tactile_vector(obs["tactile.force"], obs["tactile.activation"]),
+    )
+    raw = env.last_robot_observation
+    np.testing.assert_array_equal(
+        obs["agent_pos"], np.float32([raw[f"{k}"] for k in _joint_keys()])
+    )
+
+
+def _batch(v):
+    return {k: x[None] for k, x in v.items()} if isinstance(v, dict) else np.asarray(v)[None]
+
+
+def _joint_keys():
+    from dexteleop.datasets.dataset_schema import JOINT_KEYS
+
+    return JOINT_KEYS
+
+
+def test_reset_seed_selects_the_trial(env: DexTeleopEnv) -> None:
+    env.reset(seed=7)
+    physics_7 = env.sim_task.trial_physics().as_dict()
+    env.reset(seed=8)
+    assert env.sim_task.trial_physics().as_dict() != physics_7
+    _, info = env.reset(seed=7)
+    assert env.sim_task.trial_physics().as_dict() == physics_7 and info["trial"] == 7
+    env.reset()  # no seed: the same trial again
+    assert env.sim_task.trial_physics().as_dict() == physics_7
+    assert env.episode_metadata()["trial"] == {"index": 7, "seed": 0}
+
+
+def test_bad_action_is_rejected(env: DexTeleopEnv) -> None:
+    env.reset(seed=0)
+    with pytest.raises(ConfigError, match=r"expected \(56,\)"):
+        env.step(np.zeros(55))
+
+
+def test_scripted_operator_reaches_success_through_the_env() -> None:
+    """The teleoperation pipeline drives the env's robot: every stage passes, the episode
+    terminates with ``info["is_success"]``, the reward reaches 1."""
+    from dexteleop.collector import DexTeleopQuest, DexTeleopQuestConfig
+
+    env = DexTeleopEnv("ball_assembly", cameras={})
+    cfg = DexTeleopQuestConfig(source="scripted")
+    cfg.residual.method = "dexteleop"
+    try:
+        env.reset()  # nominal physics, as the recorded demonstrations
+        with DexTeleopQuest(cfg) as teleop:
+            teleop.prepare_episode(env.robot.scene_layout())
+            rewards, info, terminated = [], {}, False
+            for _ in range(30 * 20):
+                teleop.send_feedback(env.last_robot_observation)
+                q = np.array(list(teleop.get_action().values()))
+                _, reward, terminated, _, info = env.step(q)
+                rewards.append(reward)
+                if terminated:
+                    break
+    finally:
+        env.close()
+    assert terminated and info["is_success"], info
+    assert all(info["stages"].values())
+    assert rewards[-1] == 1.0 and rewards == sorted(rewards)
+
+
+def test_env_config_and_lerobot_factory() -> None:
+    from lerobot.envs.factory import make_env, make_env_config
+    from lerobot.envs.utils import env_to_policy_features
+
+    cfg = make_env_config(
+        "dexteleop", task="stir_in_cup", cameras={"head": {"width": 32, "height": 24}}
+    )
+    assert isinstance(cfg, DexTeleopEnvConfig)
+    feats = env_to_policy_features(cfg)
+    assert feats["action"].shape == (56,)
+    assert feats["observation.images.head"].shape == (3, 24, 32)
+    assert feats["observation.environment_state"].shape == (40,)
+    cfg.episode_length = 3
+    envs = make_env(cfg, n_envs=1, use_async_envs=False)
+    vec = envs["dexteleop"][0]
+    try:
+        obs, _ = vec.reset(seed=[0])
+        assert vec.call("_max_episode_steps")[0] == 3
+        assert next(iter(vec.call("task_description"))).startswith("Hold the cup")
+        for _ in range(3):
+            obs, _, _, truncated, _ = vec.step(obs["agent_pos"])
+        assert truncated[0]
+    finally:
+        vec.close()
+    with pytest.raises(ConfigError, match=r"env\.task"):
+        DexTeleopEnvConfig(task="juggling")

@@ -1,0 +1,83 @@
+"""``dexteleop-rollout``: trials in the sim, recorded as a dexteleop dataset, stage table."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from policy_test_data import ENV_CAMERAS
+
+from dexteleop.policies.rollout_cli import ROLLOUT_JSON, main
+from dexteleop.policies.stage_table import format_stage_table, stage_success
+
+pytestmark = pytest.mark.timeout(900)
+
+
+def test_rollout_cli_records_trials_with_the_residual(
+    tactile_policy: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from dexteleop.datasets.episode_writer import read_episode_records
+
+    root = tmp_path / "rollouts"
+    monkeypatch.setattr(
+        sys,
+        "argv",
+        [
+            "dexteleop-rollout",
+            f"--policy.path={tactile_policy}",
+            "--policy.device=cpu",
+            "--env.task=ball_assembly",
+            f"--env.cameras={ENV_CAMERAS}",
+            "--env.episode_length=6",
+            "--env.trial_seed=3",
+            "--n_trials=2",
+            "--first_trial=4",
+            "--residual.method=dexteleop",
+            "--dataset.repo_id=local/rollouts",
+            f"--dataset.root={root}",
+        ],
+    )
+    main()
+    printed = capsys.readouterr().out
+    assert "| policy (tactile) + residual dexteleop | 2 |" in printed
+    ds = LeRobotDataset("local/rollouts", root=root)
+    assert ds.num_episodes == 2 and ds.num_frames == 12
+    assert {"observation.state", "observation.tactile.force", "teleop.q_tele", "teleop.dq"} <= set(
+        ds.features
+    )
+    frame = ds[3]
+    # action = q_tele + dq (the residual on top of the policy's action), within float32.
+    np.testing.assert_allclose(
+        frame["action"].numpy(),
+        (frame["teleop.q_tele"] + frame["teleop.dq"]).numpy(),
+        atol=1e-5,
+    )
+    records = read_episode_records(root)
+    assert [r["extra"]["trial"] for r in records] == [
+        {"index": 4, "seed": 3},
+        {"index": 5, "seed": 3},
+    ]
+    assert "stages" in records[0]["extra"] and "sim_task" in records[0]["extra"]
+    summary = json.loads((root / ROLLOUT_JSON).read_text())
+    assert summary["trials"] == 2
+    assert set(summary["stage_success"]) == {"grasped_lifted", "transported", "placed"}
+
+
+def test_stage_table_counts_each_stage() -> None:
+    def result(*passed: bool) -> dict:
+        names = ("a", "b", "c")
+        return {
+            "stages": {n: {"passed": p} for n, p in zip(names, passed, strict=True)},
+            "success": all(passed),
+        }
+
+    tally = stage_success("m", [result(True, True, False), result(True, False, False)])
+    assert tally.passed == (2, 1, 0) and tally.successes == 0
+    assert tally.rates == (1.0, 0.5, 0.0)
+    table = format_stage_table([tally])
+    assert "| m | 2 | 1.00 (2/2) | 0.50 (1/2) | 0.00 (0/2) | 0.00 (0/2) |" in table
