@@ -6,8 +6,8 @@ them first; any flag given on the command line replaces the preset's value for t
 - ``gpu``: the full-scale run (LeRobot's diffusion defaults for the network, images
   resized to 240x320, batch 64, 100k steps), for one GPU or several through
   ``accelerate launch``.
-- ``cpu_small``: the reduced-scale recipe of ``docs/policies.md`` (a small U-Net, 64x64
-  images, a few hundred steps on a laptop-class CPU).
+- ``cpu_small``: the reduced-scale recipe of ``docs/policies.md`` (a small U-Net, 32x32
+  images, 150 steps: minutes on a free CPU core).
 - ``cpu_tiny``: the test scale (a few steps, seconds on one CPU core).
 
 Every preset uses MIN_MAX normalisation for the tactile environment state (LeRobot's
@@ -41,15 +41,15 @@ TRAIN_PRESETS: dict[str, tuple[str, ...]] = {
         "--policy.horizon=16",
         "--policy.n_action_steps=8",
         "--policy.drop_n_last_frames=7",
-        "--policy.down_dims=[64,128,256]",
-        "--policy.diffusion_step_embed_dim=64",
+        "--policy.down_dims=[32,64,128]",
+        "--policy.diffusion_step_embed_dim=32",
         "--policy.spatial_softmax_num_keypoints=16",
-        "--policy.resize_shape=[64,64]",
+        "--policy.resize_shape=[32,32]",
         "--policy.num_inference_steps=10",
         "--batch_size=8",
-        "--steps=300",
-        "--save_freq=300",
-        "--log_freq=25",
+        "--steps=150",
+        "--save_freq=150",
+        "--log_freq=10",
         "--num_workers=0",
     ),
     "cpu_tiny": (

@@ -29,6 +29,8 @@ from dexteleop.policies.stage_table import StageSuccess, format_stage_table, sta
 logger = logging.getLogger(__name__)
 
 ROLLOUT_JSON = "meta/dexteleop_rollout.json"
+RIGHT_THUMB = 5  # canonical fingertip order: left thumb..pinky, right thumb..pinky
+CONTACT_THRESHOLD_N = 0.2  # the residual's default f_release [N]: the thumb touches something
 
 
 @dataclass
@@ -93,6 +95,7 @@ def rollout(cfg: DexTeleopRolloutConfig) -> RolloutReport:
     root = cfg.dataset.resolved_root() if cfg.dataset.record else None
     results: list[dict[str, Any]] = []
     trials: list[dict[str, Any]] = []
+    thumb_forces: list[float] = []
     total_steps, t_session = 0, time.perf_counter()
     try:
         if root is not None:
@@ -137,6 +140,11 @@ def rollout(cfg: DexTeleopRolloutConfig) -> RolloutReport:
                     )
                     writer.add_frame(raw, step, env.task_description)
                 obs, _, terminated, truncated, info = env.step(q_cmd)
+                thumb = float(
+                    np.linalg.norm(obs["tactile.force"][3 * RIGHT_THUMB : 3 * RIGHT_THUMB + 3])
+                )
+                if thumb > CONTACT_THRESHOLD_N:
+                    thumb_forces.append(thumb)
                 if terminated or truncated:
                     break
             result = env.stage_result()
@@ -156,7 +164,7 @@ def rollout(cfg: DexTeleopRolloutConfig) -> RolloutReport:
         env.close()
     report = RolloutReport(
         label,
-        stage_success(label, results),
+        stage_success(label, results, str(e.task), thumb_forces),
         trials,
         root,
         total_steps / max(time.perf_counter() - t_session, 1e-9),

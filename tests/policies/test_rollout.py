@@ -44,7 +44,7 @@ def test_rollout_cli_records_trials_with_the_residual(
     )
     main()
     printed = capsys.readouterr().out
-    assert "| policy (tactile) + residual dexteleop | 2 |" in printed
+    assert "| ball_assembly | policy (tactile) + residual dexteleop |" in printed
     ds = LeRobotDataset("local/rollouts", root=root)
     assert ds.num_episodes == 2 and ds.num_frames == 12
     assert {"observation.state", "observation.tactile.force", "teleop.q_tele", "teleop.dq"} <= set(
@@ -69,15 +69,27 @@ def test_rollout_cli_records_trials_with_the_residual(
 
 
 def test_stage_table_counts_each_stage() -> None:
-    def result(*passed: bool) -> dict:
+    def result(*passed: bool, independent: tuple[bool, ...] = (False, False, False)) -> dict:
         names = ("a", "b", "c")
         return {
-            "stages": {n: {"passed": p} for n, p in zip(names, passed, strict=True)},
+            "stages": {
+                n: {"passed": p, "independent": i}
+                for n, p, i in zip(names, passed, independent, strict=True)
+            },
             "success": all(passed),
         }
 
-    tally = stage_success("m", [result(True, True, False), result(True, False, False)])
-    assert tally.passed == (2, 1, 0) and tally.successes == 0
-    assert tally.rates == (1.0, 0.5, 0.0)
+    tally = stage_success(
+        "m",
+        [
+            result(True, True, False),
+            result(True, False, True),  # stage 3 without stage 2: does not count
+            result(False, True, True, independent=(False, True, False)),  # stage 2 counts
+        ],
+        task="t",
+        forces_n=[1.0, 3.0],
+    )
+    assert tally.passed == (2, 2, 1) and tally.successes == 0
+    assert tally.force_mean_n == 2.0 and tally.force_std_n == 1.0
     table = format_stage_table([tally])
-    assert "| m | 2 | 1.00 (2/2) | 0.50 (1/2) | 0.00 (0/2) | 0.00 (0/2) |" in table
+    assert "| t | m | 67% [21–94] | 67% [21–94] | 33% [6–79] | 2.00 ± 1.00 | 3 |" in table
