@@ -7,7 +7,7 @@ them first; any flag given on the command line replaces the preset's value for t
   resized to 240x320, batch 64, 100k steps), for one GPU or several through
   ``accelerate launch``.
 - ``cpu_small``: the reduced-scale recipe of ``docs/policies.md`` (a small U-Net, 32x32
-  images, 150 steps: minutes on a free CPU core).
+  images, 60 steps: minutes on a free CPU core).
 - ``cpu_tiny``: the test scale (a few steps, seconds on one CPU core).
 
 Every preset uses MIN_MAX normalisation for the tactile environment state (LeRobot's
@@ -46,10 +46,14 @@ TRAIN_PRESETS: dict[str, tuple[str, ...]] = {
         "--policy.spatial_softmax_num_keypoints=16",
         "--policy.resize_shape=[32,32]",
         "--policy.num_inference_steps=10",
+        # A short schedule: a larger learning rate and a short warm-up (LeRobot's diffusion
+        # defaults, 1e-4 after 500 warm-up steps, would barely move the weights here).
+        "--policy.optimizer_lr=5e-4",
+        "--policy.scheduler_warmup_steps=10",
         "--batch_size=8",
-        "--steps=150",
-        "--save_freq=150",
-        "--log_freq=10",
+        "--steps=60",
+        "--save_freq=60",
+        "--log_freq=5",
         "--num_workers=0",
     ),
     "cpu_tiny": (
