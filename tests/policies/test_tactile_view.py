@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from policy_test_data import write_tactile_dataset
 
 from dexteleop.datasets.dataset_schema import ACTIVATION, FORCE
 from dexteleop.errors import ConfigError
@@ -20,39 +21,11 @@ from dexteleop.policies.tactile_view import (
 )
 
 
-def _write_dataset(root: Path) -> Path:
-    """Two 8-frame episodes; only the left index tip presses (2..9 N), activation ramps."""
-    from dexteleop.datasets.dataset_schema import (
-        CONTACT_KEYS,
-        FORCE_KEYS,
-        JOINT_KEYS,
-        DatasetSchema,
-    )
-    from dexteleop.datasets.episode_writer import EpisodeWriter
-    from dexteleop.datasets.teleop_step import TeleopStep
-
-    rng = np.random.default_rng(0)
-    with EpisodeWriter("local/view", root, DatasetSchema({}), 30) as w:
-        for _ in range(2):
-            for i in range(8):
-                q = 0.1 * rng.normal(size=56)
-                obs = dict(zip(JOINT_KEYS, q.tolist(), strict=True))
-                force = np.zeros(30)
-                force[3:6] = [0.0, 0.0, 2.0 + i]
-                obs |= dict(zip(FORCE_KEYS, force.tolist(), strict=True))
-                obs |= dict.fromkeys(CONTACT_KEYS, 0.5)
-                activation = np.zeros(10)
-                activation[1] = i / 7
-                w.add_frame(obs, TeleopStep.passthrough(q, activation=activation), "press")
-            w.save_episode()
-    return root
-
-
 @pytest.fixture(scope="module")
 def small(tmp_path_factory: pytest.TempPathFactory):
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-    root = _write_dataset(tmp_path_factory.mktemp("view") / "ds")
+    root = write_tactile_dataset(tmp_path_factory.mktemp("view") / "ds", "local/view")
     history = [-1 / 30, 0.0]
     return LeRobotDataset(
         "local/view", root=root, delta_timestamps={FORCE: history, ACTIVATION: history}
