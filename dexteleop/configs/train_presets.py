@@ -32,7 +32,6 @@ TRAIN_PRESETS: dict[str, tuple[str, ...]] = {
         "--save_freq=20000",
         "--log_freq=200",
         "--num_workers=8",
-        "--policy.num_inference_steps=10",
     ),
     "cpu_small": (
         "--policy.device=cpu",
