@@ -5,7 +5,7 @@ Each trial contributes a stage result as ``StageResult.as_dict()`` (``{"stages":
 trial when it passed and either is scored on its own (``independent``) or the previous
 stage counted, as the paper scores its stages. The table follows ``dexteleop-eval``'s
 layout (scene, method, stage 1-3 success with a 95 % Wilson interval, tactile force,
-trials).
+trials), with its stage scoring and Wilson intervals (``dexteleop.evaluation.aggregation``).
 """
 
 from __future__ import annotations
@@ -16,27 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from dexteleop.errors import ConfigError
-
-Z_95 = 1.959963984540054
-
-
-def score_stages(passed: Sequence[bool], independent: Sequence[bool]) -> tuple[bool, ...]:
-    """Which stages count: passed, and independent or following a counted stage."""
-    out: list[bool] = []
-    for i, (p, ind) in enumerate(zip(passed, independent, strict=True)):
-        out.append(bool(p) and (ind or i == 0 or out[i - 1]))
-    return tuple(out)
-
-
-def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, float]:
-    """95 % Wilson score interval of a success rate."""
-    if n == 0:
-        return (0.0, 1.0)
-    p = successes / n
-    denom = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))
+from dexteleop.evaluation.aggregation import score_stages, wilson_interval
 
 
 @dataclass(frozen=True)
@@ -123,8 +103,10 @@ def stage_success(
 
 
 def _pct(successes: int, n: int) -> str:
-    low, high = wilson_interval(successes, n)
-    return f"{100 * successes / n:.0f}% [{100 * low:.0f}–{100 * high:.0f}]" if n else "—"
+    if n == 0:
+        return "—"
+    _, low, high = wilson_interval(successes, n)
+    return f"{100 * successes / n:.0f}% [{100 * low:.0f}–{100 * high:.0f}]"
 
 
 def format_stage_table(rows: Sequence[StageSuccess]) -> str:
