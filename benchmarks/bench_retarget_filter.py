@@ -117,7 +117,7 @@ def main() -> None:
     joints = seq["joints_openxr26"][0].astype(np.float64)
     clean = np.stack([to_hand_local(f, "right") for f in joints])
     scale = OperatorCalibration().calibrate_hand("right", clean[0])
-    base = get_retarget_preset("dexpilot_pip")
+    base = get_retarget_preset("dexpilot_pip_smooth")
     configs = {
         "unfiltered": base.with_options(filter=RetargetFilter()),
         "preset": base,  # the shipped preset, its filter included

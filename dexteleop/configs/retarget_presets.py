@@ -171,17 +171,19 @@ PINCH_DISTANCE = 0.01
 # Joint-space One-Euro smoothing of the solved hand (benchmarks/bench_retarget_filter.py):
 # with 1 cm tracking noise it brings the largest one-frame joint jump on the real sequence
 # from 1.27 rad to 0.27 rad, for about 100 ms of lag. Chosen on noise seed 0, then frozen.
+# Opt-in (the ``*_smooth`` presets), not the default: the lag costs the open-loop scripted
+# operator its grasps (docs/method.md, "Retargeting output filter").
 SMOOTH_JOINTS = RetargetFilter("joints", min_cutoff=1.0, beta=0.05, d_cutoff=1.0)
 
+_TIPS = _tip_vectors(PINCH_DISTANCE)
+_TIPS_PIPS = _tip_vectors(PINCH_DISTANCE) + _pip_vectors(0.5)
 RETARGET_PRESETS: dict[str, RetargetPreset] = {
-    "dexpilot": RetargetPreset("dexpilot", _tip_vectors(PINCH_DISTANCE), filter=SMOOTH_JOINTS),
-    "dexpilot_pip": RetargetPreset(
-        "dexpilot_pip", _tip_vectors(PINCH_DISTANCE) + _pip_vectors(0.5), filter=SMOOTH_JOINTS
-    ),
-    # No output filter: lowest latency, for clean tracking (and the solver's own tests).
-    "dexpilot_pip_unfiltered": RetargetPreset(
-        "dexpilot_pip_unfiltered", _tip_vectors(PINCH_DISTANCE) + _pip_vectors(0.5)
-    ),
+    # No output filter: lowest latency.
+    "dexpilot": RetargetPreset("dexpilot", _TIPS),
+    "dexpilot_pip": RetargetPreset("dexpilot_pip", _TIPS_PIPS),
+    # One-Euro smoothing for noisy tracking, about 100 ms of lag.
+    "dexpilot_smooth": RetargetPreset("dexpilot_smooth", _TIPS, filter=SMOOTH_JOINTS),
+    "dexpilot_pip_smooth": RetargetPreset("dexpilot_pip_smooth", _TIPS_PIPS, filter=SMOOTH_JOINTS),
 }
 DEFAULT_RETARGET_PRESET = "dexpilot_pip"
 

@@ -60,15 +60,15 @@ def noisy_run(human_sequence):
     scale = OperatorCalibration().calibrate_hand("right", local[0])
     noisy = local + np.random.default_rng(7).normal(0.0, 0.01, local.shape)
     out = {}
-    for name in ("dexpilot_pip", "dexpilot_pip_unfiltered"):
+    for name in ("dexpilot_pip_smooth", "dexpilot_pip"):
         rt = HandRetargeter("right", name, hand_scale=scale)
         out[name] = (rt, np.array([rt.retarget(f, DT).q for f in noisy]))
     return out
 
 
 def test_filter_shrinks_joint_jumps_under_noise_and_stays_in_limits(noisy_run) -> None:
-    rt, q_f = noisy_run["dexpilot_pip"]
-    _, q_u = noisy_run["dexpilot_pip_unfiltered"]
+    rt, q_f = noisy_run["dexpilot_pip_smooth"]
+    _, q_u = noisy_run["dexpilot_pip"]
     assert rt.filter is not None and rt.preset.filter.target == "joints"
     jump_f = np.abs(np.diff(q_f[10:], axis=0)).max(axis=1)
     jump_u = np.abs(np.diff(q_u[10:], axis=0)).max(axis=1)
@@ -79,9 +79,9 @@ def test_filter_shrinks_joint_jumps_under_noise_and_stays_in_limits(noisy_run) -
 
 def test_tracking_loss_reset_lets_the_next_frame_through(human_sequence) -> None:
     local = to_hand_local(human_sequence[0], "right")
-    preset = get_retarget_preset("dexpilot_pip")
+    preset = get_retarget_preset("dexpilot_pip_smooth")
     rt = HandRetargeter("right", preset)
-    raw = HandRetargeter("right", "dexpilot_pip_unfiltered")
+    raw = HandRetargeter("right", "dexpilot_pip")
     for _ in range(3):
         rt.retarget(np.zeros((26, 3)) + local * 0.2, DT)  # a different pose before the gap
     raw.q_last, raw.projected = rt.q_last.copy(), rt.projected.copy()

@@ -20,7 +20,7 @@ def run(human_sequence):
     scale = calib.calibrate_hand("right", local[0])
     # The solver itself (project-and-escape snaps included); the output filter has its own
     # tests in test_one_euro_filter.py.
-    rt = HandRetargeter("right", "dexpilot_pip_unfiltered", hand_scale=scale)
+    rt = HandRetargeter("right", "dexpilot_pip", hand_scale=scale)
     k = next(
         i for i, v in enumerate(rt.preset.vectors) if v.project and v.human_task == "index_tip"
     )
