@@ -15,6 +15,7 @@ from dexteleop.collector.scripted_task_operator import make_scripted_operator, n
 from dexteleop.collector.tracking.coordinate_frames import OperatorToRobotConfig
 from dexteleop.collector.tracking.tracking_frame import TrackingFrame
 from dexteleop.collector.tracking.tracking_source import TrackingSource
+from dexteleop.datasets.dataset_schema import FORCE_KEYS
 from dexteleop.errors import ConfigError
 from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig
 from dexteleop.robots.dexteleop_bimanual import JOINT_KEYS, rated_joint_velocity
@@ -63,6 +64,7 @@ def test_scripted_teleop_drives_the_robot_smoothly() -> None:
         teleop.prepare_episode(robot.sim.task.initial_keypoints())
         step_limit = rated_joint_velocity() / 30
         prev = None
+        contact_free, touched = 0, False
         for _ in range(90):
             obs = robot.get_observation()
             teleop.send_feedback(obs)
@@ -78,13 +80,17 @@ def test_scripted_teleop_drives_the_robot_smoothly() -> None:
             else:
                 assert np.all(np.abs(q - prev) <= step_limit + 1e-6)
             step = teleop.last_step
-            np.testing.assert_allclose(step.q_final, q)
-            np.testing.assert_allclose(
-                step.q_final, np.clip(step.q_tele + step.dq, -7, 7), atol=1e-9
-            )
+            touched = touched or any(obs[k] for k in FORCE_KEYS)
+            if not touched:
+                # No fingertip has touched anything yet: the residual has nothing to
+                # correct, so the robot gets the retargeted command itself.
+                contact_free += 1
+                np.testing.assert_array_equal(step.dq, 0.0)
+                np.testing.assert_allclose(q, step.q_tele, atol=1e-9)
             sent = _as_array(robot.send_action(dict(zip(JOINT_KEYS, q, strict=True))))
             np.testing.assert_allclose(sent, q, atol=1e-9)
             prev = q
+        assert contact_free > 10
         assert step.human_valid.all() or step.human_valid[1]
         # After the ramp the right palm follows the operator's wrist towards the ball.
         kin = RobotKinematics.default()
@@ -115,15 +121,21 @@ def test_lost_tracking_holds_and_return_ramps() -> None:
 
 
 def test_gesture_engagement_waits_for_the_operator() -> None:
-    frames = _scripted_frames(20)
-    teleop = DexTeleopQuest(DexTeleopQuestConfig(engage="gesture"), source=_QueueSource(frames))
+    frames = _scripted_frames(60)
+    cfg = DexTeleopQuestConfig(engage="gesture", ramp_time_s=1.0)
+    teleop = DexTeleopQuest(cfg, source=_QueueSource(frames))
     teleop.connect()
     first = [_as_array(teleop.get_action()) for _ in range(10)]
     assert not teleop.last_step.engaged
     assert np.abs(np.array(first) - home_configuration()).max() < 1e-9
     teleop.engage()
-    assert teleop.engaged
+    after = np.array([_as_array(teleop.get_action()) for _ in range(50)])
     teleop.disconnect()
+    assert teleop.last_step.engaged
+    # Engaging ramps from the held pose over 1 s (30 ticks) to the operator's command:
+    # the first tick moves 1/30 of the way, the command then follows the operator.
+    assert 0.0 < np.abs(after[0] - first[-1]).max() < np.abs(after[29] - first[-1]).max() / 20
+    assert np.abs(after[-1] - home_configuration()).max() > 0.05
 
 
 def test_next_episode_restarts_the_scripted_operator_with_a_new_seed() -> None:

@@ -37,3 +37,27 @@ def test_ramp_bounds_the_step_per_tick() -> None:
 def test_bad_duration() -> None:
     with pytest.raises(ConfigError, match="ramp duration"):
         EngagementRamp(-1.0)
+
+
+def test_late_tick_lands_on_the_target_without_overshoot() -> None:
+    """A tick that arrives 40 % after the ramp should have ended gives the target, not more."""
+    ramp = EngagementRamp(duration_s=0.5)
+    ramp.start([1.0, 1.0], t=2.0)
+    assert ramp.blend_factor(2.7) == 1.0
+    assert ramp.blend_factor(1.5) == 0.0  # a clock read before the start: no reverse blend
+    np.testing.assert_allclose(ramp.apply([3.0, -1.0], 2.1), [1.4, 0.6])  # 20 % of the way
+    np.testing.assert_array_equal(ramp.apply([3.0, -1.0], 2.7), [3.0, -1.0])
+    assert not ramp.active
+
+
+def test_cancel_and_zero_duration_pass_the_target_through() -> None:
+    ramp = EngagementRamp(duration_s=1.0)
+    ramp.start([0.0], t=0.0)
+    ramp.cancel()
+    assert not ramp.active
+    np.testing.assert_array_equal(ramp.apply([2.0], 0.1), [2.0])
+    instant = EngagementRamp(duration_s=0.0)
+    instant.start([0.0], t=0.0)
+    np.testing.assert_array_equal(instant.apply([2.0], 0.0), [2.0])
+    with pytest.raises(ConfigError, match="nan"):
+        EngagementRamp(float("nan"))
