@@ -95,11 +95,16 @@ def test_frame_conversion_round_trip_moves_poses_rigidly():
     d_xr = np.linalg.norm(f.right.joint_positions[5] - f.right.joint_positions[10])
     d_w = np.linalg.norm(w.right.joint_positions[5] - w.right.joint_positions[10])
     assert np.isclose(d_xr, d_w)
-    # Orientation: R_world_joint = R_world_xr @ R_xr_joint.
-    Rw = cfg.T_world_xr()[:3, :3]
+    # Orientation, worked by hand: joint 3 is turned +90 deg about xr +Y, so its bone (-Z)
+    # points along xr -X (the operator's left = world +Y before the yaw) and its back (+Y)
+    # points up. After the 0.4 rad yaw about world Z: back (0, 0, 1), bone
+    # (-sin 0.4, cos 0.4, 0), hence columns x = (cos, sin, 0), y = (0, 0, 1), z = -bone.
+    f.left.joint_quats_wxyz[3] = [np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0]
+    w = xr_to_world(f, cfg)
+    c, s = np.cos(0.4), np.sin(0.4)
     np.testing.assert_allclose(
         quat_to_matrix(w.left.joint_quats_wxyz[3]),
-        Rw @ quat_to_matrix(f.left.joint_quats_wxyz[3]),
+        [[c, 0.0, s], [s, 0.0, -c], [0.0, 1.0, 0.0]],
         atol=1e-12,
     )
     back = world_to_xr(w, cfg)
@@ -109,6 +114,31 @@ def test_frame_conversion_round_trip_moves_poses_rigidly():
         xr_to_world(w, cfg)
     with pytest.raises(ConfigError):
         OperatorToRobotConfig(translation=(0.0, float("nan"), 0.0))
+
+
+def test_operator_yaw_turns_about_world_up():
+    """The yaw is about world Z after the axis map: up stays up whatever the yaw."""
+    yaw = 0.5
+    T = OperatorToRobotConfig(translation=(0.0, 0.0, 0.0), yaw=yaw).T_world_xr()
+    np.testing.assert_allclose(T[:3, :3] @ [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], atol=1e-12)
+    forward = T[:3, :3] @ [0.0, 0.0, -1.0]  # where the operator looks
+    np.testing.assert_allclose(forward, [np.cos(yaw), np.sin(yaw), 0.0], atol=1e-12)
+
+
+def test_head_orientation_composes_world_from_xr_then_head():
+    """A head turned 90 deg left (about xr +Y) looks along world +Y; a head pitched 90 deg
+    down (about xr +X) looks along world -Z. Worked by hand, no transform code."""
+    cfg = OperatorToRobotConfig()
+    rng = np.random.default_rng(3)
+    for quat, look in (
+        ([np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0], [0.0, 1.0, 0.0]),
+        ([np.sqrt(0.5), -np.sqrt(0.5), 0.0, 0.0], [0.0, 0.0, -1.0]),
+    ):
+        f = _frame(rng).replace(head=Pose(np.array([0.0, 1.6, 0.0]), np.array(quat)))
+        head = xr_to_world(f, cfg).head
+        np.testing.assert_allclose(quat_to_matrix(head.quat_wxyz) @ [0, 0, -1], look, atol=1e-12)
+        # The head's position: the default map puts a 1.6 m head at 1.35 m, 0.2 m behind.
+        np.testing.assert_allclose(head.position, [-0.2, 0.0, 1.35], atol=1e-12)
 
 
 def test_quaternion_matrix_round_trip():

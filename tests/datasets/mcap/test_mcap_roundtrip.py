@@ -47,12 +47,14 @@ def _same(a, b):
     assert a.seq == b.seq and a.t_monotonic == b.t_monotonic and a.t_wall == b.t_wall
     assert a.frame_id == b.frame_id
     np.testing.assert_array_equal(a.head.position, b.head.position)
+    np.testing.assert_array_equal(a.head.quat_wxyz, b.head.quat_wxyz)
     for s in ("left", "right"):
         ha, hb = a.hand(s), b.hand(s)
         assert ha.tracked == hb.tracked
         np.testing.assert_array_equal(ha.joint_positions, hb.joint_positions)
         np.testing.assert_array_equal(ha.joint_quats_wxyz, hb.joint_quats_wxyz)
         np.testing.assert_array_equal(ha.joint_valid, hb.joint_valid)
+        np.testing.assert_array_equal(ha.joint_radii, hb.joint_radii)
 
 
 def test_round_trip_is_exact_and_keeps_events(tmp_path, frames):
@@ -67,7 +69,7 @@ def test_round_trip_is_exact_and_keeps_events(tmp_path, frames):
     assert len(got) == len(frames)
     for a, b in zip(frames, got, strict=True):
         _same(a, b)
-    assert [e.kind for e in evs] == [EpisodeEventKind.START, EpisodeEventKind.STOP]
+    assert evs == events  # kinds, both times and the origin
 
 
 def test_file_is_standard_mcap_with_json_schemas(tmp_path, frames):

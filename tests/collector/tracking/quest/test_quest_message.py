@@ -47,7 +47,11 @@ def test_encode_parse_round_trip(frames):
             np.testing.assert_allclose(b.joint_positions[1:], a.joint_positions[1:], atol=2e-6)
             q_dot = np.abs(np.sum(b.joint_quats_wxyz * a.joint_quats_wxyz, axis=1))
             assert np.all(q_dot > 1 - 1e-9)
+            np.testing.assert_allclose(b.joint_radii[1:], a.joint_radii[1:], atol=1e-6)
         np.testing.assert_allclose(g.head.position, f.head.position, atol=1e-6)
+        # The head orientation survives too (the fixed vectors in
+        # test_quest_message_vectors.py pin the wire order itself).
+        assert abs(float(np.dot(g.head.quat_wxyz, f.head.quat_wxyz))) > 1 - 1e-9
 
 
 def test_hello_and_untracked_hand(frames):
