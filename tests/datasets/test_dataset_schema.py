@@ -67,11 +67,58 @@ def test_build_frame_round_trips_values():
         if ft["dtype"] != "video":
             assert frame[k].dtype == np.dtype(ft["dtype"]) and frame[k].shape == ft["shape"]
     back = frame_arrays(frame)
-    np.testing.assert_allclose(back["q"], [obs[k] for k in JOINT_KEYS], rtol=1e-6)
     np.testing.assert_allclose(back["q_final"], q + dq, rtol=1e-6)
+    np.testing.assert_allclose(back["q_tele"], q, rtol=1e-6)
+    np.testing.assert_allclose(back["dq"], dq, rtol=1e-6)
     np.testing.assert_allclose(back["human_joints"], hands, rtol=1e-6)
-    np.testing.assert_allclose(back["force"].ravel(), [obs[k] for k in FORCE_KEYS], rtol=1e-6)
     assert back["human_valid"].tolist() == [True, False]
+
+
+# The fingertip order of the robot, written out (left then right, thumb to pinky).
+TIPS = [
+    f"{s}_{f}" for s in ("left", "right") for f in ("thumb", "index", "middle", "ring", "pinky")
+]
+
+
+def test_columns_follow_the_documented_layout():
+    """Each column's value is built from its own name, so a column filled from the wrong
+    key, grouped axis-major or with the hands swapped shows up (key order written here,
+    not taken from the module)."""
+    schema = DatasetSchema({})
+    obs = {k: 0.001 * i for i, k in enumerate(JOINT_KEYS)}
+    for i, tip in enumerate(TIPS):
+        for a, axis in enumerate("xyz"):
+            obs[f"{tip}.force_{axis}"] = 10.0 * i + a  # force of tip i, axis a [N]
+            obs[f"{tip}.contact_{axis}"] = -(10.0 * i + a) - 0.5  # its contact point [m]
+    hands = np.zeros((2, 26, 3))
+    hands[0, :, 0] = 1.0 + 0.01 * np.arange(26)  # left hand: x = 1.00 .. 1.25
+    hands[1, :, 0] = -1.0  # right hand
+    step = TeleopStep.passthrough(np.zeros(56), human_joints=hands)
+    frame = schema.build_frame(obs, step, "t")
+    force = np.array([10.0 * i + a for i in range(10) for a in range(3)])  # per fingertip
+    np.testing.assert_array_equal(frame["observation.tactile.force"], force)
+    np.testing.assert_array_equal(frame["observation.tactile.contact_point"], -force - 0.5)
+    names = schema.features["observation.tactile.force"]["names"]
+    assert names[:4] == [
+        "left_thumb.force_x",
+        "left_thumb.force_y",
+        "left_thumb.force_z",
+        "left_index.force_x",
+    ]
+    assert names[-1] == "right_pinky.force_z"
+    assert (
+        schema.features["observation.tactile.contact_point"]["names"][3] == "left_index.contact_x"
+    )
+    human = frame["teleop.human_joints"]
+    np.testing.assert_allclose(human[0:3], [1.0, 0.0, 0.0])  # left palm first
+    np.testing.assert_allclose(human[3:6], [1.01, 0.0, 0.0])  # then the left wrist
+    np.testing.assert_allclose(human[78:81], [-1.0, 0.0, 0.0])  # the right hand's palm
+    assert schema.features["teleop.human_joints"]["names"][78] == "right.palm.x"
+    back = frame_arrays(frame)
+    np.testing.assert_array_equal(back["force"][7], [70.0, 71.0, 72.0])  # right_middle
+    np.testing.assert_array_equal(back["contact"][7], [-70.5, -71.5, -72.5])
+    np.testing.assert_allclose(back["human_joints"][0, 1], [1.01, 0.0, 0.0])
+    np.testing.assert_array_equal(frame["observation.state"][:3], np.float32([0.0, 0.001, 0.002]))
 
 
 def test_missing_observation_key_is_named():

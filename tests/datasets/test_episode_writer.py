@@ -101,7 +101,7 @@ def test_interrupted_save_is_rolled_back(tmp_path, monkeypatch):
     rng = np.random.default_rng(2)
     root = tmp_path / "ds"
     w = EpisodeWriter(REPO, root, SCHEMA, 30)
-    _record(w, rng, 5)
+    kept = _record(w, rng, 5)
     w.save_episode()
     _record(w, rng, 4)
 
@@ -121,6 +121,12 @@ def test_interrupted_save_is_rolled_back(tmp_path, monkeypatch):
     assert ds.num_episodes == 1 and len(ds) == 5
     info = json.loads((root / "meta/info.json").read_text())
     assert info["total_episodes"] == 1
+    # The normalisation statistics are those of the kept episode alone (computed here
+    # from the 5 actions recorded), not of the 9 frames the aborted save had added.
+    stats = json.loads((root / "meta/stats.json").read_text())["action"]
+    np.testing.assert_allclose(stats["mean"], kept.mean(axis=0), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(stats["max"], kept.max(axis=0), rtol=1e-5, atol=1e-6)
+    assert stats["count"] == [5]
     with EpisodeWriter(REPO, root, SCHEMA, 30, resume=True) as w2:
         _record(w2, rng, 3)
         w2.save_episode()

@@ -231,12 +231,21 @@ def test_sensor_noise_and_saturation() -> None:
         for _ in range(45):
             r.send_action(hold)
         forces, _ = r.read_tactile()
+        raw = r.sim.tactile()[0][FINGERTIPS.index("left_middle")]
+        recorded = [r.get_observation()[f"left_middle.force_{a}"] for a in "xyz"]
+    assert np.linalg.norm(raw) > 4.0  # about the 4.9 N weight, unclipped
     assert np.linalg.norm(forces[FINGERTIPS.index("left_middle")]) == pytest.approx(2.0)
+    # What is recorded goes through the same sensor model: clipped, same direction.
+    assert np.linalg.norm(recorded) == pytest.approx(2.0)
+    np.testing.assert_allclose(recorded, raw * 2.0 / np.linalg.norm(raw), rtol=1e-6)
     cfg = _config()
     cfg.tactile.noise_std = 0.05
     with DexTeleopBimanual(cfg) as r:
         forces, _ = r.read_tactile()
+        obs = r.get_observation()
     assert 0.01 < forces.std() < 0.1
+    recorded = np.array([obs[f"{t}.force_{a}"] for t in FINGERTIPS for a in "xyz"])
+    assert 0.01 < recorded.std() < 0.1  # no contact, so this is the noise alone
 
 
 def test_episode_metadata_records_trial_physics_and_stages() -> None:
