@@ -104,6 +104,11 @@ def test_keyboard_and_gesture_mapping():
     c.new_phase()
     c.on_gestures(["stop"])
     assert c.end_phase and not c.rerecord
+    c.new_phase()
+    c.on_gestures(["rerecord"])
+    assert c.end_phase and c.rerecord and not c.quit
+    # A stop gesture saves the episode ("next"); a start gesture only ends a reset period.
+    assert c.log[-2:] == [("next", "gesture"), ("rerecord", "gesture")]
     c.on_key("esc")
     assert c.quit
     c.new_phase()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from dexteleop.collector.tracking import (
@@ -58,3 +60,33 @@ def test_hand_model_pinch_is_detected_only_with_palm_to_face():
     assert _run(det, _frames(open_face, 6.0, 0.3)) == []
     assert _run(det, _frames(pinch_face, 7.0, 1.0)) == [EpisodeEventKind.STOP]
     assert not det.recording
+
+
+def _with_tip_on_thumb(hand: HandFrame, tip: int, gap_m: float = 0.005) -> HandFrame:
+    """The hand with fingertip joint ``tip`` moved next to the thumb tip (joint 5)."""
+    p = hand.joint_positions.copy()
+    p[tip] = p[5] + [gap_m, 0.0, 0.0]
+    return dataclasses.replace(hand, joint_positions=p)
+
+
+def test_thumb_middle_pinch_rerecords_and_index_pinch_then_stops():
+    det = GestureDetector(GestureConfig(hold_s=0.5))
+    open_face = _hand(GraspParams(0.0, 0.0, 0.0), palm_to_face=True)
+    middle = _with_tip_on_thumb(open_face, 15)
+    index = _with_tip_on_thumb(open_face, 10)
+    assert _run(det, _frames(open_face, 0.0, 0.5)) == []
+    # Held 0.4 s: not yet (hold_s is 0.5 s), then released: the timer starts again.
+    assert _run(det, _frames(middle, 1.0, 0.4)) == []
+    assert _run(det, _frames(open_face, 1.4, 0.1)) == []
+    events = [(f.t_monotonic, e) for f in _frames(middle, 2.0, 1.0) if (e := det.update(f))]
+    assert [e.kind for _, e in events] == [EpisodeEventKind.RERECORD]
+    # It fires on the first frame at least hold_s after the pinch began (2.0 s + 0.5 s).
+    assert events[0][0] == min(t for t in (2.0 + k / 30 for k in range(30)) if t - 2.0 >= 0.5)
+    assert det.recording  # re-recording restarts the episode
+    assert _run(det, _frames(open_face, 3.0, 0.2)) == []
+    assert _run(det, _frames(index, 4.0, 1.0)) == [EpisodeEventKind.STOP]
+    assert not det.recording
+    # Both fingers on the thumb: the index pinch wins (it is the closer or equal one).
+    both = _with_tip_on_thumb(_with_tip_on_thumb(open_face, 15, 0.008), 10, 0.004)
+    assert _run(det, _frames(open_face, 5.0, 0.2)) == []
+    assert _run(det, _frames(both, 6.0, 1.0)) == [EpisodeEventKind.START]

@@ -58,10 +58,28 @@ def test_trial_physics_depend_on_index_and_seed_only() -> None:
         draw_trial_physics(objects, -1)
 
 
-def test_same_trial_gives_same_model_physics_whatever_ran_before() -> None:
-    """Two robots with different histories (trials, sim seeds): same index -> same physics."""
+def test_trial_streams_do_not_collide_across_seeds() -> None:
+    """(seed, index) pairs with the same sum draw different trials, and the draw is the
+    documented one: ``SeedSequence([seed, index])``, mass then friction per object."""
+    objects = make_task("stir_in_cup").object_physics()
+    assert draw_trial_physics(objects, 1, seed=0) != draw_trial_physics(objects, 0, seed=1)
+    assert draw_trial_physics(objects, 3, seed=2) != draw_trial_physics(objects, 2, seed=3)
+    rng = np.random.default_rng(np.random.SeedSequence([3, 7]))
+    got = draw_trial_physics(objects, 7, seed=3)
+    for name in sorted(objects):
+        assert got.mass[name] == rng.uniform(objects[name].mass.low, objects[name].mass.high)
+        assert got.friction[name] == rng.uniform(
+            objects[name].friction.low, objects[name].friction.high
+        )
 
-    def physics_after(trials: list[int], sim_seed: int) -> tuple[np.ndarray, np.ndarray, dict]:
+
+def test_same_trial_gives_same_model_physics_whatever_ran_before() -> None:
+    """Two robots with different histories (trials, sim seeds): same index -> same physics,
+    read back from the compiled model: mass, inertia and sliding friction."""
+
+    def physics_after(
+        trials: list[int], sim_seed: int
+    ) -> tuple[float, np.ndarray, np.ndarray, dict]:
         cfg = DexTeleopBimanualConfig(task="ball_assembly", cameras={})
         cfg.tactile.seed = sim_seed
         with DexTeleopBimanual(cfg) as robot:
@@ -71,13 +89,27 @@ def test_same_trial_gives_same_model_physics_whatever_ran_before() -> None:
                 robot.reset()
             m = robot.sim.model
             bid, gid = m.body("ball").id, m.geom("ball_geom").id
-            return m.body_mass[bid].copy(), m.geom_friction[gid].copy(), task.metadata()["physics"]
+            return (
+                float(m.body_mass[bid]),
+                m.body_inertia[bid].copy(),
+                m.geom_friction[gid].copy(),
+                task.metadata()["physics"],
+            )
 
-    m1, f1, meta1 = physics_after([5], sim_seed=0)
-    m2, f2, meta2 = physics_after([2, 9, 5], sim_seed=42)
-    np.testing.assert_array_equal(m1, m2)
+    m0, inertia0, friction0, meta0 = physics_after([], sim_seed=0)  # nominal, as compiled
+    assert meta0["trial_index"] is None
+    m1, i1, f1, meta1 = physics_after([5], sim_seed=0)
+    m2, i2, f2, meta2 = physics_after([2, 9, 5, 2, 9, 5], sim_seed=42)
+    assert m1 == m2 and meta1 == meta2 and meta1["trial_index"] == 5
+    np.testing.assert_array_equal(i1, i2)
     np.testing.assert_array_equal(f1, f2)
-    assert meta1 == meta2 and meta1["trial_index"] == 5
-    assert meta1["mass_kg"]["ball"] == pytest.approx(float(m1))
-    m3, _, _ = physics_after([6], sim_seed=0)
+    assert meta1["mass_kg"]["ball"] == pytest.approx(m1)
+    # A solid body's inertia scales with its mass (same shape): no drift over resets.
+    np.testing.assert_allclose(i2, inertia0 * m2 / m0, rtol=1e-12)
+    # The sliding friction the contacts use is the drawn one the metadata reports; the
+    # torsional and rolling coefficients stay as compiled.
+    assert f2[0] == pytest.approx(meta2["friction"]["ball"], rel=1e-12)
+    assert f2[0] != friction0[0]
+    np.testing.assert_array_equal(f2[1:], friction0[1:])
+    m3, _, _, _ = physics_after([6], sim_seed=0)
     assert m3 != m1
