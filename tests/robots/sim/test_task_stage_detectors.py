@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
+import pytest
 
 from dexteleop.robots.models.bimanual_constants import TABLE_TOP_Z
 from dexteleop.robots.sim.tasks import ObjectState, TaskState, make_task
@@ -160,3 +162,63 @@ def test_spoon_outside_cup_and_dropped_spoon() -> None:
     result = CUP_TASK.stages(before + drop + after)
     assert result.passed[2] is False
     assert result.details["dropped_at"]["spoon"] is not None
+
+
+# ------------------------------------------- where lift is measured, timers that restart
+def test_ball_lift_is_measured_from_its_bottom() -> None:
+    # Bottom 2 cm above the table: below the 3 cm margin, although the centre (radius
+    # 3.5 cm) is 5.5 cm up.
+    low = _obj((0.32, -0.24, TABLE_TOP_Z + R_BALL + 0.02), fingers=(R_THUMB, R_INDEX))
+    result = BALL_TASK.stages(_ball_states([(1.0, low)]))
+    assert not result.passed[0]
+    assert result.details["max_lift_m"] == pytest.approx(0.02)
+    high = _obj((0.32, -0.24, TABLE_TOP_Z + R_BALL + 0.04), fingers=(R_THUMB, R_INDEX))
+    result = BALL_TASK.stages(_ball_states([(1.0, high)]))
+    assert result.passed[0] and result.details["max_lift_m"] == pytest.approx(0.04)
+    # Held from the first tick (t = 1/30 s): passes 0.2 s later, on the tick at 7/30 s
+    # (or the next one, as 7/30 - 1/30 rounds to just under 0.2 in floating point).
+    assert 7 / 30 - 1e-9 <= result.times[0] <= 8 / 30 + 1e-9
+
+
+def test_ball_hold_timer_restarts_after_each_interruption() -> None:
+    # 0.15 s lifted, put down, 0.15 s lifted: 0.3 s in all but never 0.2 s at a stretch.
+    broken = [(0.15, LIFTED), (0.1, ON_TABLE), (0.15, LIFTED), (0.5, ON_TABLE)]
+    assert not BALL_TASK.stages(_ball_states(broken)).passed[0]
+
+
+def test_ball_settle_timer_restarts_when_a_hand_touches_it_again() -> None:
+    touched = _obj(IN_HOLDER.pos, fingers=(R_INDEX,), touching={"holder"})
+    path = [(0.5, LIFTED), (0.3, OVER_HOLDER)]
+    broken = [(0.2, IN_HOLDER), (0.1, touched), (0.2, IN_HOLDER), (0.1, touched)]
+    assert BALL_TASK.stages(_ball_states(path + broken)).passed == (True, True, False)
+    assert BALL_TASK.stages(_ball_states(path + [(0.4, IN_HOLDER)])).passed[2]
+
+
+def test_cup_lift_is_measured_at_the_lowest_point_of_its_rim() -> None:
+    # Tilted 0.4 rad (within max_tilt) with the base centre 1.5 cm up: the low side of the
+    # rim (radius 3.6 cm) is 0.015 - 0.036 sin 0.4 = 1.4 mm above the table, < 1 cm.
+    tilted = _obj((*CUP_XY, TABLE_TOP_Z + 0.015), quat=_tilted(0.4), fingers=(L_THUMB, L_INDEX))
+    assert not CUP_TASK.stages(_stir(tilted, 0.5)).passed[0]
+    upright = _obj((*CUP_XY, TABLE_TOP_Z + 0.015), fingers=(L_THUMB, L_INDEX))
+    assert CUP_TASK.stages(_stir(upright, 0.5)).passed[0]
+    # The same tilt after a 45 deg turn about the vertical: the rim's low side is still
+    # 0.036 sin 0.4 = 14 mm below the base centre (the turn does not change it), so a
+    # centre 22 mm up leaves the rim 8 mm above the table: not lifted.
+    yawed_tilt = np.empty(4)
+    mujoco.mju_mulQuat(
+        yawed_tilt,
+        np.array([math.cos(math.pi / 8), 0, 0, math.sin(math.pi / 8)]),
+        np.array(_tilted(0.4)),
+    )
+    yawed = _obj((*CUP_XY, TABLE_TOP_Z + 0.022), quat=yawed_tilt, fingers=(L_THUMB, L_INDEX))
+    assert not CUP_TASK.stages(_stir(yawed, 0.5)).passed[0]
+
+
+def test_cup_hold_timer_restarts_after_each_release() -> None:
+    released = _obj(CUP_HELD.pos)
+    states = []
+    for k in range(60):  # alternately 5 ticks held (0.13 s first to last) and 5 released
+        cup = CUP_HELD if (k % 10) < 5 else released
+        states.append(TaskState(time=k / 30, objects={"cup": cup, "spoon": SPOON_HELD}))
+        states[-1].points["spoon_tip"] = np.array([0.3, 0.2, 1.0])
+    assert not CUP_TASK.stages(states).passed[0]
