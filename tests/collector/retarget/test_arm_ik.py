@@ -48,28 +48,55 @@ def test_round_trip_world_palm_targets_closest_branch(side):
         np.testing.assert_allclose(ik.palm_pose(res.q), T, atol=1e-9)
 
 
-def test_palm_pose_matches_the_mujoco_scene():
-    from dexteleop.robots.models.bimanual_scene import build_bimanual_spec
+class _MujocoPalm:
+    """Palm poses from the compiled MuJoCo scene: the reference the IK is checked against."""
 
-    model = build_bimanual_spec().compile()
-    data = mujoco.MjData(model)
-    rng = np.random.default_rng(2)
-    for side in ("left", "right"):
-        ik = ArmIK(side)
+    def __init__(self) -> None:
+        from dexteleop.robots.models.bimanual_scene import build_bimanual_spec
+
+        self.model = build_bimanual_spec().compile()
+        self.data = mujoco.MjData(self.model)
+
+    def __call__(self, side: str, q: np.ndarray) -> np.ndarray:
         names = [
             f"{side}_{n}"
             for n in ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
         ]
-        adr = [model.jnt_qposadr[model.joint(n).id] for n in names]
+        adr = [self.model.jnt_qposadr[self.model.joint(n).id] for n in names]
+        self.data.qpos[:] = 0
+        self.data.qpos[adr] = q
+        mujoco.mj_kinematics(self.model, self.data)
+        body = self.data.body(f"{side}_hand_C_MC")
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = body.xmat.reshape(3, 3), body.xpos
+        return T
+
+
+@pytest.fixture(scope="module")
+def mujoco_palm() -> _MujocoPalm:
+    return _MujocoPalm()
+
+
+def test_palm_pose_matches_the_mujoco_scene(mujoco_palm):
+    rng = np.random.default_rng(2)
+    for side in ("left", "right"):
+        ik = ArmIK(side)
         for _ in range(5):
             q = rng.uniform(-np.pi, np.pi, 6)
-            data.qpos[:] = 0
-            data.qpos[adr] = q
-            mujoco.mj_kinematics(model, data)
-            body = data.body(f"{side}_hand_C_MC")
-            T = ik.palm_pose(q)
-            np.testing.assert_allclose(T[:3, 3], body.xpos, atol=1e-9)
-            np.testing.assert_allclose(T[:3, :3], body.xmat.reshape(3, 3), atol=1e-9)
+            np.testing.assert_allclose(ik.palm_pose(q), mujoco_palm(side, q), atol=1e-9)
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_reported_reachable_means_the_scene_reaches_the_target(side, mujoco_palm):
+    """From any start, a solution reported reachable puts the MuJoCo palm on the target."""
+    ik = ArmIK(side)
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        target = mujoco_palm(side, rng.uniform(ik.lower, ik.upper))
+        res = ik.solve(target, rng.uniform(-np.pi, np.pi, 6))  # far from the source
+        assert res.reachable and res.position_error == 0.0
+        assert np.all(res.q >= ik.lower) and np.all(res.q <= ik.upper)
+        np.testing.assert_allclose(mujoco_palm(side, res.q), target, atol=1e-8)
 
 
 def test_continuous_through_the_wrist_singularity():
@@ -85,7 +112,7 @@ def test_continuous_through_the_wrist_singularity():
         prev = res.q
 
 
-def test_unreachable_gives_nearest_pose_and_flag():
+def test_unreachable_gives_nearest_pose_and_flag(mujoco_palm):
     ik = ArmIK("right")
     q = np.array([0.2, -1.0, 1.2, -1.5, -1.57, 0.0])
     T = ur_forward(q)
@@ -102,7 +129,14 @@ def test_unreachable_gives_nearest_pose_and_flag():
         assert res.rotation_error < 1e-9  # orientation kept
         reach = np.linalg.norm(T_q[:3, 3] - shoulder)
         assert reach > 0.85  # stretched out towards the target
-        assert res.position_error == pytest.approx(np.linalg.norm(T_q[:3, 3] - far[:3, 3]))
+        # The reported error is the distance the scene's palm stays from the target palm
+        # (the palm is rigidly offset from the flange and the orientation is kept, so the
+        # flange and palm errors are equal).
+        T_palm = mujoco_palm("right", res.q)
+        target_palm = ik.T_world_base @ far @ ik.T_flange_palm
+        assert res.position_error == pytest.approx(
+            np.linalg.norm(T_palm[:3, 3] - target_palm[:3, 3]), abs=1e-9
+        )
         assert res.position_error < dist - 0.8
         achieved.append(T_q[:3, 3])
     # Continuity: pulling the target 0.8 m further out moves the clamped pose < 10 cm.
