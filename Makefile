@@ -4,7 +4,7 @@ PY := .venv/bin/python
 export HF_HUB_OFFLINE ?= 1
 export MUJOCO_GL ?= egl
 
-.PHONY: setup demo sim-demo test lint bench
+.PHONY: setup demo sim-demo test lint bench mutation
 
 setup:
 	bash scripts/bootstrap.sh
@@ -36,3 +36,9 @@ lint: setup
 
 bench: setup
 	for b in benchmarks/bench_*.py; do $(PY) $$b || exit 1; done
+
+# Mutation testing of the safety and data modules (docs/testing.md); outside CI: the full
+# pass takes hours on two cores. One group: `make mutation GROUPS=limiter`.
+mutation: setup
+	$(PY) -m pip install --quiet -e '.[mutation]'
+	$(PY) scripts/mutation.py $(GROUPS)
