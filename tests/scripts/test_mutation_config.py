@@ -1,0 +1,44 @@
+"""The mutation-testing set-up stays in step with the code (CI runs this, not mutmut)."""
+
+from __future__ import annotations
+
+import importlib.util
+import tomllib
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+
+
+def _load_script():
+    spec = importlib.util.spec_from_file_location("mutation", REPO_ROOT / "scripts/mutation.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_every_group_names_existing_modules_and_tests_of_the_full_pass() -> None:
+    tool = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["tool"]
+    full = tool["mutmut"]["only_mutate"]
+    groups = tool["dexteleop"]["mutation"]["groups"]
+    covered = set()
+    for name, group in groups.items():
+        for pattern in group["modules"]:
+            files = list(REPO_ROOT.glob(pattern))
+            assert files, f"group {name}: {pattern} matches no file"
+            covered |= {f.relative_to(REPO_ROOT).as_posix() for f in files}
+        for test in group["tests"]:
+            assert (REPO_ROOT / test).exists(), f"group {name}: {test} does not exist"
+    in_full = {f.relative_to(REPO_ROOT).as_posix() for p in full for f in REPO_ROOT.glob(p)}
+    # The groups split the full pass exactly (package __init__ files only re-export).
+    assert covered == {f for f in in_full if not f.endswith("__init__.py")}
+
+
+def test_group_config_restricts_modules_and_tests_only() -> None:
+    text = (REPO_ROOT / "pyproject.toml").read_text()
+    out = tomllib.loads(_load_script()._group_pyproject(text, ["a.py"], ["tests/a.py"]))
+    full = tomllib.loads(text)
+    assert out["tool"]["mutmut"]["only_mutate"] == ["a.py"]
+    assert out["tool"]["mutmut"]["pytest_add_cli_args_test_selection"] == ["tests/a.py"]
+    for key in ("source_paths", "do_not_mutate_patterns", "pytest_add_cli_args"):
+        assert out["tool"]["mutmut"][key] == full["tool"]["mutmut"][key]
+    assert out["project"] == full["project"] and out["tool"]["pytest"] == full["tool"]["pytest"]
