@@ -29,8 +29,12 @@ def test_every_group_names_existing_modules_and_tests_of_the_full_pass() -> None
         for test in group["tests"]:
             assert (REPO_ROOT / test).exists(), f"group {name}: {test} does not exist"
     in_full = {f.relative_to(REPO_ROOT).as_posix() for p in full for f in REPO_ROOT.glob(p)}
+
     # The groups split the full pass exactly (package __init__ files only re-export).
-    assert covered == {f for f in in_full if not f.endswith("__init__.py")}
+    def modules(files: set[str]) -> set[str]:
+        return {f for f in files if not f.endswith("__init__.py")}
+
+    assert modules(covered) == modules(in_full)
 
 
 def test_group_config_restricts_modules_and_tests_only() -> None:
