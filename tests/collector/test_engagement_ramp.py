@@ -61,3 +61,12 @@ def test_cancel_and_zero_duration_pass_the_target_through() -> None:
     np.testing.assert_array_equal(instant.apply([2.0], 0.0), [2.0])
     with pytest.raises(ConfigError, match="nan"):
         EngagementRamp(float("nan"))
+
+
+def test_default_ramp_takes_one_second_and_commands_are_floats() -> None:
+    ramp = EngagementRamp()
+    ramp.start([0, 0], t=0.0)  # integer joints in, float commands out
+    half = ramp.apply([1, 2], 0.5)
+    np.testing.assert_allclose(half, [0.5, 1.0])
+    passthrough = EngagementRamp().apply([1, 2], 0.0)
+    assert half.dtype == passthrough.dtype == np.float64
