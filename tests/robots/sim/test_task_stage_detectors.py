@@ -222,3 +222,122 @@ def test_cup_hold_timer_restarts_after_each_release() -> None:
         states.append(TaskState(time=k / 30, objects={"cup": cup, "spoon": SPOON_HELD}))
         states[-1].points["spoon_tip"] = np.array([0.3, 0.2, 1.0])
     assert not CUP_TASK.stages(states).passed[0]
+
+
+# --------------------------------------------- survivors of the mutation run (docs/testing.md)
+def test_ball_result_reports_its_stages_and_their_dependence() -> None:
+    result = BALL_TASK.stages(_ball_states([(0.5, LIFTED)]))
+    assert result.names == ("grasped_lifted", "transported", "placed")
+    assert result.independent == (True, False, False)
+    assert BALL_TASK.stage_detector().run(_ball_states([(0.1, LIFTED)])[0]).passed[0] is False
+
+
+def test_ball_held_against_the_table_or_floor_is_not_lifted() -> None:
+    for ground in ("table", "floor"):
+        pressed = _obj(LIFTED.pos, fingers=(R_THUMB, R_INDEX), touching={ground})
+        assert not BALL_TASK.stages(_ball_states([(1.0, pressed)])).passed[0], ground
+
+
+def test_ball_drops_in_free_flight_after_the_grace_but_not_before() -> None:
+    flying = _obj(LIFTED.pos)  # touching nothing at all
+    # Let go for 0.1 s (< 0.15 s drop grace) and caught again: no drop.
+    caught = BALL_TASK.stages(_ball_states([(0.5, LIFTED), (0.1, flying), (0.3, OVER_HOLDER)]))
+    assert caught.passed[:2] == (True, True) and caught.details["dropped_at"] is None
+    # 0.3 s in free flight: a drop, even though it never touched the table.
+    result = BALL_TASK.stages(_ball_states([(0.5, LIFTED), (0.3, flying), (0.3, OVER_HOLDER)]))
+    assert result.passed == (True, False, False)
+    assert result.details["dropped_at"] is not None
+    # The ball hitting the floor while a finger still touches it is a drop too.
+    on_floor = _obj(LIFTED.pos, fingers=(R_INDEX,), touching={"floor"})
+    result = BALL_TASK.stages(_ball_states([(0.5, LIFTED), (0.05, on_floor), (0.3, OVER_HOLDER)]))
+    assert result.passed[1] is False
+
+
+def test_ball_is_over_the_holder_only_with_its_bottom_above_the_holder_top() -> None:
+    # Centre half a radius above the holder's top: the bottom is below it (still inside).
+    low = _obj(
+        (*BALL_TASK.preset.holder_xy, BALL_TASK.holder_top_z + 0.5 * R_BALL),
+        fingers=(R_THUMB, R_INDEX),
+    )
+    assert BALL_TASK.stages(_ball_states([(0.5, LIFTED), (0.5, low)])).passed[:2] == (True, False)
+
+
+def test_stir_result_fields_are_worked_out_by_hand() -> None:
+    result = CUP_TASK.stages(_stir(CUP_HELD, 2.5))  # 2.5 turns of 120 ticks: no pass
+    assert result.names == ("cup_held", "spoon_in_cup", "stirred")
+    assert result.independent == (True, True, False)
+    assert result.times[2] is None and result.times[0] is not None
+    assert result.details["loops"] == pytest.approx(2.5, abs=1e-9)
+    assert result.details["max_tilt_rad"] == pytest.approx(0.0, abs=1e-9)
+    tilted = _obj(CUP_HELD.pos, quat=_tilted(0.3), fingers=(L_THUMB, L_INDEX))
+    assert CUP_TASK.stages(_stir(tilted, 0.5)).details["max_tilt_rad"] == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize("axis", [(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0)])
+def test_cup_lift_uses_the_low_side_whichever_way_it_tilts(axis) -> None:
+    a = 0.4
+    quat = (math.cos(a / 2), *(math.sin(a / 2) * np.array(axis, float)))
+    drop = 0.036 * math.sin(a)  # the rim's low side is this far below the base centre
+    for height, lifted in ((0.01 + drop - 0.002, False), (0.01 + drop + 0.002, True)):
+        cup = _obj((*CUP_XY, TABLE_TOP_Z + height), quat=quat, fingers=(L_THUMB, L_INDEX))
+        assert CUP_TASK.stages(_stir(cup, 0.5)).passed[0] is lifted, (axis, height)
+
+
+def test_without_a_lift_margin_a_cup_held_on_the_table_counts() -> None:
+    from dexteleop.robots.sim.tasks.stir_in_cup_stage_detector import (
+        StirInCupStageDetector,
+        StirInCupThresholds,
+    )
+
+    on_table = _obj((*CUP_XY, TABLE_TOP_Z), fingers=(L_THUMB, L_INDEX), touching={"table"})
+    geometry = CUP_TASK.stage_detector().geometry
+    det = StirInCupStageDetector(geometry, StirInCupThresholds(lift_margin=0.0))
+    assert det.run(_stir(on_table, 0.5)).passed[0]
+    assert not CUP_TASK.stages(_stir(on_table, 0.5)).passed[0]  # the default needs 1 cm
+
+
+def test_tip_inside_is_measured_radially_within_the_margin() -> None:
+    det = CUP_TASK.stage_detector()
+    cup = CUP_HELD
+    R = cup.rotation()
+    g, th = det.geometry, det.thresholds
+    for x, inside in (
+        (0.0, True),
+        (g.inner_radius - 2 * th.tip_margin, True),
+        (g.inner_radius - 0.5 * th.tip_margin, False),
+        (0.05, False),
+    ):
+        tip = cup.pos + R @ np.array([x, 0.0, 0.04])
+        assert det.tip_inside(cup, tip) is inside, x
+
+
+def test_stirring_near_the_cup_axis_does_not_count() -> None:
+    # A 3 mm circle: inside the cup, but within the 4 mm where the angle is noise.
+    result = CUP_TASK.stages(_stir(CUP_HELD, 3.5, tip_r=0.003))
+    assert result.passed[1] and not result.passed[2] and result.details["loops"] == 0.0
+
+
+def test_objects_never_held_are_never_dropped_and_short_releases_are_not_drops() -> None:
+    free_cup = _obj((*CUP_XY, CUP_Z))  # touching nothing, never held
+    spoon_on_floor = _obj((0.3, 0.2, 0.02), touching={"floor"})  # never held
+    states = [
+        TaskState(k / 30, {"cup": free_cup, "spoon": spoon_on_floor}, {"spoon_tip": np.zeros(3)})
+        for k in range(30)
+    ]
+    assert CUP_TASK.stages(states).details["dropped_at"] == {"cup": None, "spoon": None}
+    # The spoon let go for 0.1 s at t = 2 s then held again: not a drop.
+    flying = _obj((0.3, 0.2, 1.0))
+    spoons = [SPOON_HELD] * 60 + [flying] * 3 + [SPOON_HELD] * 30
+    states = [
+        TaskState(1.0 + k / 30, {"cup": CUP_HELD, "spoon": s}, {"spoon_tip": np.zeros(3)})
+        for k, s in enumerate(spoons)
+    ]
+    assert CUP_TASK.stages(states).details["dropped_at"]["spoon"] is None
+    # Let go for 0.3 s: dropped on the first tick more than 0.15 s after letting go.
+    spoons = [SPOON_HELD] * 60 + [flying] * 9
+    states = [
+        TaskState(1.0 + k / 30, {"cup": CUP_HELD, "spoon": s}, {"spoon_tip": np.zeros(3)})
+        for k, s in enumerate(spoons)
+    ]
+    dropped = CUP_TASK.stages(states).details["dropped_at"]["spoon"]
+    assert dropped == pytest.approx(1.0 + 65 / 30)  # free from 1 + 60/30; 5/30 s > 0.15 s
