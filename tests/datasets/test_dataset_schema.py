@@ -132,3 +132,52 @@ def test_teleop_step_checks_shapes():
         TeleopStep.passthrough(np.zeros(56), q_tele=np.zeros(55))
     with pytest.raises(RecordingError, match="unknown event"):
         TeleopStep.passthrough(np.zeros(56), events=["jump"])
+
+
+def test_frame_passes_images_task_and_float_times_through() -> None:
+    schema = DatasetSchema({"head": (2, 3)})
+    obs = dict.fromkeys(JOINT_KEYS, 0.0) | dict.fromkeys(FORCE_KEYS + CONTACT_KEYS, 0.0)
+    obs["head"] = np.arange(18, dtype=np.uint8).reshape(2, 3, 3)
+    step = TeleopStep.passthrough(np.zeros(56), frame_time=5, activation=np.full(10, 0.25))
+    frame = schema.build_frame(obs, step, "stack the balls")
+    assert frame["observation.images.head"] is obs["head"]
+    assert frame["task"] == "stack the balls"
+    assert frame["teleop.frame_time"].dtype == np.float64 and frame["teleop.frame_time"][0] == 5.0
+    back = frame_arrays(frame)
+    assert all(v.dtype in (np.float64, np.bool_) for v in back.values())
+    np.testing.assert_array_equal(back["activation"], np.full(10, 0.25))
+    np.testing.assert_array_equal(back["q"], np.zeros(56))
+
+
+def test_passthrough_step_is_float_with_boolean_hand_flags() -> None:
+    step = TeleopStep.passthrough(np.zeros(56, dtype=int))
+    assert step.q_final.dtype == step.q_tele.dtype == np.float64
+    assert step.human_valid.dtype == np.bool_ and not step.human_valid.any()
+
+
+def test_schema_of_an_existing_dataset_and_feature_checks() -> None:
+    schema = DatasetSchema({"head": (48, 64), "left_wrist": (24, 32)})
+    feats = schema.features
+    assert DatasetSchema.from_features(feats).cameras == {"head": (48, 64), "left_wrist": (24, 32)}
+    lerobot_defaults = {
+        key: {"dtype": "int64", "shape": (1,), "names": None}
+        for key in ("timestamp", "frame_index", "episode_index", "index", "task_index")
+    }
+    schema.check_features(feats | lerobot_defaults)  # LeRobot's own columns are fine
+    missing = {k: v for k, v in feats.items() if k != "teleop.dq"}
+    with pytest.raises(RecordingError, match=r"missing \['teleop\.dq'\]"):
+        schema.check_features(missing)
+    with pytest.raises(RecordingError, match=r"unexpected \['extra'\]"):
+        schema.check_features(feats | {"extra": feats["action"]})
+    other_size = feats | {
+        "observation.images.head": {**feats["observation.images.head"], "shape": (96, 128, 3)}
+    }
+    with pytest.raises(
+        RecordingError, match=r"different shape or dtype \['observation\.images\.head'\]"
+    ):
+        schema.check_features(other_size)
+    other_dtype = feats | {"action": {**feats["action"], "dtype": "float64"}}
+    with pytest.raises(RecordingError, match=r"different shape or dtype \['action'\]"):
+        schema.check_features(other_dtype)
+    with pytest.raises(RecordingError, match=r"missing \[\], unexpected \[\], different"):
+        schema.check_features(other_dtype)
