@@ -196,3 +196,110 @@ def test_watchdog_reports_lost_and_recovered():
     assert not wd.check(0.85) and wd.hand_lost(0.85, "left") and not wd.hand_lost(0.85, "right")
     with pytest.raises(ConfigError):
         TrackingWatchdog(0.0)
+
+
+# ----------------------------------------- survivors of the mutation run (docs/testing.md)
+Q_Z90 = np.array([np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5)])  # +90 deg about Z
+T_Z90 = np.array([[0.0, -1, 0, 1], [1, 0, 0, 2], [0, 0, 1, 3], [0, 0, 0, 1]])  # and (1, 2, 3)
+
+
+def test_pose_helpers_against_hand_values():
+    ident = Pose.identity()
+    np.testing.assert_array_equal(ident.position, [0, 0, 0])
+    np.testing.assert_array_equal(ident.quat_wxyz, [1, 0, 0, 0])
+    np.testing.assert_array_equal(ident.matrix(), np.eye(4))
+    pose = Pose.from_matrix(T_Z90.tolist())
+    np.testing.assert_allclose(pose.position, [1, 2, 3])
+    np.testing.assert_allclose(pose.quat_wxyz, Q_Z90, atol=1e-12)
+    np.testing.assert_allclose(Pose(np.array([1.0, 2, 3]), Q_Z90).matrix(), T_Z90, atol=1e-12)
+
+
+def test_transform_pose_and_hand_by_hand():
+    from dexteleop.collector.tracking.coordinate_frames import transform_hand, transform_pose
+
+    # A point 1 m along x, facing +x, seen from a frame turned 90 deg and moved by (1, 2, 3).
+    moved = transform_pose(T_Z90, Pose(np.array([1.0, 0, 0]), np.array([1.0, 0, 0, 0])))
+    np.testing.assert_allclose(moved.position, [1, 3, 3], atol=1e-12)
+    np.testing.assert_allclose(moved.quat_wxyz, Q_Z90, atol=1e-12)
+    rng = np.random.default_rng(4)
+    hand = _frame(rng).left
+    hand.joint_positions[7] = [0.0, 0.0, 0.0]
+    hand.joint_valid[3] = False
+    hand.joint_radii[2] = 0.02
+    out = transform_hand(T_Z90, hand)
+    np.testing.assert_allclose(out.joint_positions[7], [1, 2, 3], atol=1e-12)
+    assert out.joint_valid.tolist() == hand.joint_valid.tolist() and out.joint_radii[2] == 0.02
+    untracked = HandFrame.untracked("right")
+    assert transform_hand(T_Z90, untracked) is untracked
+
+
+def test_xr_to_world_moves_both_hands_and_keeps_flags():
+    cfg = OperatorToRobotConfig(translation=(0.5, -0.5, 1.0), yaw=0.0)
+    rng = np.random.default_rng(6)
+    f = _frame(rng)
+    for hand in (f.left, f.right):
+        hand.joint_positions[0] = [0.0, 0.0, 0.0]  # the xr origin
+        hand.joint_valid[4] = False
+        hand.joint_radii[4] = 0.03
+    w = xr_to_world(f, cfg)
+    for side in ("left", "right"):
+        # The xr origin lands on the configured translation.
+        np.testing.assert_allclose(w.hand(side).joint_positions[0], [0.5, -0.5, 1.0], atol=1e-12)
+        assert not w.hand(side).joint_valid[4] and w.hand(side).joint_radii[4] == 0.03
+    # A list translation (not hashable, so not cached) converts the same way.
+    listed = OperatorToRobotConfig(translation=[0.5, -0.5, 1.0], yaw=0.0)
+    np.testing.assert_array_equal(
+        xr_to_world(f, listed).right.joint_positions, w.right.joint_positions
+    )
+    np.testing.assert_array_equal(
+        world_to_xr(w, listed).left.joint_positions, world_to_xr(w, cfg).left.joint_positions
+    )
+
+
+def test_operator_yaw_turns_the_left_axis_too():
+    yaw = 0.5
+    R = OperatorToRobotConfig(yaw=yaw).T_world_xr()[:3, :3]
+    # The operator's left (xr -X) is world +Y turned by the yaw: (-sin, cos, 0).
+    np.testing.assert_allclose(R @ [-1.0, 0, 0], [-np.sin(yaw), np.cos(yaw), 0.0], atol=1e-12)
+
+
+def test_untracked_hand_and_frame_checks():
+    hand = HandFrame.untracked("left")
+    assert hand.tracked is False and hand.joint_valid.dtype == np.bool_
+    assert not hand.joint_valid.any() and not hand.usable
+    np.testing.assert_array_equal(hand.joint_quats_wxyz, np.tile([1.0, 0, 0, 0], (26, 1)))
+    head = Pose.identity()
+    for left, right in (("left", "left"), ("right", "right")):
+        with pytest.raises(TrackingError, match="expected \\('left', 'right'\\)"):
+            TrackingFrame(0.0, 0.0, head, HandFrame.untracked(left), HandFrame.untracked(right))
+    f = _frame(np.random.default_rng(7))
+    assert f.is_finite()
+    f.right.joint_radii[3] = np.nan
+    assert not f.is_finite()
+    untracked = f.replace(right=HandFrame.untracked("right"))
+    untracked.right.joint_positions[0] = np.nan  # ignored: the hand is not tracked
+    assert untracked.is_finite()
+
+
+def test_joint_order_helpers_name_what_is_wrong():
+    from dexteleop.collector.tracking.hand_joints import openxr_joint_index
+
+    assert openxr_joint_index("index_tip") == 10 and openxr_joint_index("palm") == 0
+    with pytest.raises(TrackingError, match="unknown OpenXR hand joint 'thumb'"):
+        openxr_joint_index("thumb")
+    p25, q25 = np.zeros((25, 3), dtype=int), np.tile([1, 0, 0, 0], (25, 1))
+    p, q, v = webxr_to_openxr(p25, q25)
+    assert p.dtype == q.dtype == np.float64 and v.dtype == np.bool_ and v.all()
+    p, q, v = openxr_to_webxr(np.zeros((26, 3), dtype=int), np.tile([1, 0, 0, 0], (26, 1)))
+    assert p.dtype == q.dtype == np.float64 and v.dtype == np.bool_ and v.all() and len(v) == 25
+    _, _, v = openxr_to_webxr(np.zeros((26, 3)), np.zeros((26, 4)), np.arange(26) % 2)
+    assert v.dtype == np.bool_ and v.tolist() == [bool(i % 2) for i in range(1, 26)]
+    _, _, v = webxr_to_openxr(p25, q25, np.arange(25) % 2)
+    assert v.dtype == np.bool_ and v[1:].tolist() == [bool(i % 2) for i in range(25)]
+    for fn, n in ((webxr_to_openxr, 25), (openxr_to_webxr, 26)):
+        with pytest.raises(TrackingError, match=r"positions has shape \(3,\)"):
+            fn(np.zeros(3), np.zeros((n, 4)))
+        with pytest.raises(TrackingError, match=r"quats_wxyz has shape \(2,\)"):
+            fn(np.zeros((n, 3)), np.zeros(2))
+        with pytest.raises(TrackingError, match=r"valid has shape \(1,\)"):
+            fn(np.zeros((n, 3)), np.zeros((n, 4)), np.ones(1, bool))
