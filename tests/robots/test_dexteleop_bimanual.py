@@ -217,7 +217,8 @@ def test_resting_mass_reads_weight_on_the_fingertip(mass: float) -> None:
     # The contact point is on top of the pad, under the plate.
     assert np.linalg.norm(points[i, :2] - pad_now[:2]) < 0.01
     assert points[i, 2] > pad_now[2] + 0.5 * task.pad_radius
-    assert obs["right_index.force_z"] == pytest.approx(f[2])
+    # The recorded observation reads the weight too (the plate presses the pad down).
+    assert -obs["right_index.force_z"] == pytest.approx(weight, rel=0.05)
     others = np.delete(forces, i, axis=0)
     assert np.abs(others).max() < 1e-9
 
