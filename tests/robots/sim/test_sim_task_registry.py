@@ -104,8 +104,11 @@ def test_same_trial_gives_same_model_physics_whatever_ran_before() -> None:
     np.testing.assert_array_equal(i1, i2)
     np.testing.assert_array_equal(f1, f2)
     assert meta1["mass_kg"]["ball"] == pytest.approx(m1)
-    # A solid body's inertia scales with its mass (same shape): no drift over resets.
-    np.testing.assert_allclose(i2, inertia0 * m2 / m0, rtol=1e-12)
+    # The ball is a solid sphere: I = 2/5 m r^2 about every axis, whatever mass the trial
+    # drew and however many resets ran before (no drift, no compounding).
+    r = make_task("ball_assembly").preset.ball_radius
+    for mass, inertia in ((m0, inertia0), (m1, i1), (m2, i2)):
+        np.testing.assert_allclose(inertia, np.full(3, 0.4 * mass * r**2), rtol=1e-9)
     # The sliding friction the contacts use is the drawn one the metadata reports; the
     # torsional and rolling coefficients stay as compiled.
     assert f2[0] == pytest.approx(meta2["friction"]["ball"], rel=1e-12)
@@ -113,3 +116,39 @@ def test_same_trial_gives_same_model_physics_whatever_ran_before() -> None:
     np.testing.assert_array_equal(f2[1:], friction0[1:])
     m3, _, _, _ = physics_after([6], sim_seed=0)
     assert m3 != m1
+
+
+def test_trial_physics_records_and_validation() -> None:
+    from dexteleop.robots.sim.tasks.physics_randomization import (
+        ObjectPhysicsApplier,
+        TrialPhysics,
+        nominal_physics,
+        trial_rng,
+    )
+
+    objects = make_task("ball_assembly").object_physics()  # friction 0.35 .. 0.7
+    nominal = nominal_physics(objects)
+    assert (nominal.index, nominal.seed) == (None, 0)
+    assert nominal.mass["ball"] == 0.1 and nominal.friction["ball"] == 0.5
+    drawn = draw_trial_physics(objects, 4, seed=9)
+    rng = np.random.default_rng(np.random.SeedSequence([9, 4]))
+    assert drawn.mass["ball"] == rng.uniform(0.06, 0.16)
+    assert drawn.friction["ball"] == rng.uniform(0.35, 0.7)
+    assert drawn.as_dict() == {
+        "trial_index": 4,
+        "seed": 9,
+        "mass_kg": {"ball": drawn.mass["ball"]},
+        "friction": {"ball": drawn.friction["ball"]},
+    }
+    # The default seed is 0.
+    assert draw_trial_physics(objects, 4) == draw_trial_physics(objects, 4, seed=0)
+    assert trial_rng(4).random() == trial_rng(4, 0).random()
+    for index, seed in ((True, 0), (1.5, 0), (-1, 0), (0, True), (0, 2.0), (0, -1)):
+        with pytest.raises(ConfigError, match=r"trial (index|seed)"):
+            trial_rng(index, seed)
+    with DexTeleopBimanual(DexTeleopBimanualConfig(task="ball_assembly", cameras={})) as robot:
+        m = robot.sim.model
+        applier = ObjectPhysicsApplier(m, {"ball": "ball"}, {"ball": ["ball_geom"]})
+        weightless = TrialPhysics(0, 0, {"ball": 0.0}, {"ball": 0.5})
+        with pytest.raises(ConfigError, match="expected > 0 kg"):
+            applier.apply(weightless, robot.sim.data)
