@@ -165,3 +165,50 @@ def test_workspace_offset_and_scale():
         ArmWorkspace(scale=0.0)
     with pytest.raises(ConfigError, match="q_current"):
         ArmIK("right").solve(np.eye(4), np.zeros(5))
+
+
+# ----------------------------------------- survivors of the mutation run (docs/testing.md)
+def test_starts_near_the_joint_limits_stay_inside_them(mujoco_palm):
+    """A start near +-2 pi: the nearest-angle wrap would leave the limits; it must fold back."""
+    ik = ArmIK("right")
+    rng = np.random.default_rng(8)
+    for _ in range(200):
+        target = mujoco_palm("right", rng.uniform(-np.pi, np.pi, 6))
+        start = rng.uniform(ik.lower, ik.upper)
+        start[:2] = rng.choice([-1.0, 1.0], 2) * rng.uniform(5.8, 2 * np.pi, 2)
+        res = ik.solve(target, start)
+        assert res.reachable is True and res.rotation_error == 0.0
+        assert np.all(res.q >= ik.lower) and np.all(res.q <= ik.upper)
+        np.testing.assert_allclose(mujoco_palm("right", res.q), target, atol=1e-8)
+
+
+def test_jacobian_angular_part_matches_finite_differences():
+    q = np.random.default_rng(9).uniform(-np.pi, np.pi, 6)
+    J = ur_jacobian(q)
+    assert J.shape == (6, 6)
+    h = 1e-6
+    for i in range(6):
+        d = np.zeros(6)
+        d[i] = h
+        dR = ur_forward(q + d)[:3, :3] @ ur_forward(q - d)[:3, :3].T  # world-frame rotation
+        omega = np.array([dR[2, 1] - dR[1, 2], dR[0, 2] - dR[2, 0], dR[1, 0] - dR[0, 1]]) / 2
+        np.testing.assert_allclose(J[3:, i], omega / (2 * h), atol=1e-6)
+
+
+def test_result_flags_are_plain_booleans():
+    ik = ArmIK("left")
+    assert ik.side == "left"
+    q = np.array([0.3, -1.2, 1.5, -1.0, 0.0, 0.4])  # q5 = 0: wrist singular
+    res = ik.solve_flange(ur_forward(q), q)
+    assert res.reachable is True and res.singular is True
+    q[4] = 1.0
+    res = ik.solve_flange(ur_forward(q), q)
+    assert res.singular is False and (res.position_error, res.rotation_error) == (0.0, 0.0)
+    far = ur_forward(q)
+    far[:3, 3] *= 3.0
+    res = ik.solve_flange(far, q)
+    assert res.reachable is False and res.singular in (True, False) and res.position_error > 0.5
+    with pytest.raises(ConfigError, match="offset"):
+        ArmWorkspace((0.0, 0.0))
+    with pytest.raises(ConfigError, match="target has shape"):
+        ik.solve_flange(np.eye(3), q)
