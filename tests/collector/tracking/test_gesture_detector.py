@@ -131,10 +131,11 @@ def test_a_pinch_held_from_the_first_frame_fires_once_with_the_frame_stamps():
 
 def test_invalid_joints_never_pinch_and_distance_ties_go_to_the_index():
     det = GestureDetector(GestureConfig(hold_s=0.2, pinch_distance_m=2**-6))
-    for tip in (5, 10):  # thumb tip or index tip not valid: no pinch however close
+    for tip, finger in ((5, 10), (10, 10), (5, 15), (15, 15)):
+        # The thumb tip or the pinching fingertip not valid: no pinch however close.
         v = np.ones(26, bool)
         v[tip] = False
-        hand = dataclasses.replace(_with_tip_on_thumb(OPEN_FACE, 10), joint_valid=v)
+        hand = dataclasses.replace(_with_tip_on_thumb(OPEN_FACE, finger), joint_valid=v)
         assert _run(det, _frames(hand, 0.0, 1.0)) == []
     for tip in (10, 15):  # exactly at the threshold is not a pinch (strictly closer counts)
         assert _run(det, _frames(_pinch_at(OPEN_FACE, tip, [2**-6, 0, 0]), 2.0, 1.0)) == []

@@ -341,3 +341,24 @@ def test_objects_never_held_are_never_dropped_and_short_releases_are_not_drops()
     ]
     dropped = CUP_TASK.stages(states).details["dropped_at"]["spoon"]
     assert dropped == pytest.approx(1.0 + 65 / 30)  # free from 1 + 60/30; 5/30 s > 0.15 s
+
+
+def test_drop_time_counts_from_the_last_hand_contact() -> None:
+    flying = _obj(LIFTED.pos)
+    # Held 0.5 s (stage 1 passes at 8/30 s), last touched at 15/30 s, then free: the drop is
+    # the first tick more than 0.15 s later, 20/30 s.
+    result = BALL_TASK.stages(_ball_states([(0.5, LIFTED), (0.3, flying)]))
+    assert result.details["dropped_at"] == pytest.approx(20 / 30)
+    # Let go on the very tick stage 1 passes (8/30 s): dropped at 13/30 s, and a later
+    # grasp over the holder does not count as transport.
+    result = BALL_TASK.stages(_ball_states([(8 / 30, LIFTED), (0.3, flying), (0.3, OVER_HOLDER)]))
+    assert result.times[0] == pytest.approx(8 / 30)
+    assert result.details["dropped_at"] == pytest.approx(13 / 30)
+    assert result.passed[1] is False
+
+
+def test_cup_tilt_tolerates_quaternions_slightly_off_unit_length() -> None:
+    from dexteleop.robots.sim.tasks.stir_in_cup_stage_detector import cup_tilt
+
+    assert cup_tilt(_obj((0, 0, 0), quat=(1.1, 0.0, 0.0, 0.0))) == 0.0
+    assert cup_tilt(_obj((0, 0, 0), quat=(0.0, 1.1, 0.0, 0.0))) == pytest.approx(math.pi)
