@@ -205,7 +205,9 @@ T_Z90 = np.array([[0.0, -1, 0, 1], [1, 0, 0, 2], [0, 0, 1, 3], [0, 0, 0, 1]])  #
 
 def test_pose_helpers_against_hand_values():
     ident = Pose.identity()
+    assert ident.position.shape == (3,)
     np.testing.assert_array_equal(ident.position, [0, 0, 0])
+    assert Pose.from_matrix(np.eye(4, dtype=int)).position.dtype == np.float64
     np.testing.assert_array_equal(ident.quat_wxyz, [1, 0, 0, 0])
     np.testing.assert_array_equal(ident.matrix(), np.eye(4))
     pose = Pose.from_matrix(T_Z90.tolist())
@@ -276,6 +278,9 @@ def test_untracked_hand_and_frame_checks():
     assert f.is_finite()
     f.right.joint_radii[3] = np.nan
     assert not f.is_finite()
+    g = _frame(np.random.default_rng(8))
+    g.head.position[1] = np.inf  # both hands tracked and finite; the head is not
+    assert not g.is_finite()
     untracked = f.replace(right=HandFrame.untracked("right"))
     untracked.right.joint_positions[0] = np.nan  # ignored: the hand is not tracked
     assert untracked.is_finite()
