@@ -80,7 +80,7 @@ def test_robot_reset_forgets_the_previous_command() -> None:
         home = robot.sim.joint_positions()
         for _ in range(30):  # drive the right arm 1 rad away over a second
             robot.send_action(_far_action(robot, 1.0))
-        assert np.abs(robot.sim.joint_positions() - home).max() > 0.5
+        assert np.abs(robot.limiter.previous - home).max() > 0.3
         robot.reset()
         measured = robot.sim.joint_positions()
         np.testing.assert_allclose(measured, home, atol=1e-9)

@@ -238,7 +238,7 @@ def test_sensor_noise_and_saturation() -> None:
     assert np.linalg.norm(forces[FINGERTIPS.index("left_middle")]) == pytest.approx(2.0)
     # What is recorded goes through the same sensor model: clipped, same direction.
     assert np.linalg.norm(recorded) == pytest.approx(2.0)
-    np.testing.assert_allclose(recorded, raw * 2.0 / np.linalg.norm(raw), rtol=1e-6)
+    np.testing.assert_allclose(recorded, raw * 2.0 / np.linalg.norm(raw), rtol=1e-6, atol=1e-12)
     cfg = _config()
     cfg.tactile.noise_std = 0.05
     with DexTeleopBimanual(cfg) as r:

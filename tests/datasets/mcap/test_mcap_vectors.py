@@ -10,13 +10,11 @@ import struct
 import zlib
 
 import numpy as np
-import pytest
 from mcap.reader import make_reader
 
 from dexteleop.collector.tracking import EpisodeEvent, EpisodeEventKind
 from dexteleop.collector.tracking.tracking_frame import HandFrame, Pose, TrackingFrame
 from dexteleop.datasets.mcap import McapStreamReader, McapStreamWriter
-from dexteleop.errors import RecordingError
 
 H = 0.7071067811865476  # sqrt(1/2)
 MAGIC = b"\x89MCAP0\r\n"
@@ -145,10 +143,11 @@ def test_reader_rejects_a_chunk_whose_crc_does_not_match(tmp_path) -> None:
     # The records are intact; only the chunk's CRC disagrees with them.
     path.write_bytes(_file(_chunk(records, T_FIRST, T_LAST, crc=good ^ 0x1)))
     reader = McapStreamReader(path)
-    with pytest.raises(RecordingError, match="truncated or corrupt") as e:
-        list(reader.items())
-    assert "crc" in str(e.value).lower()
-    assert reader.messages_read == 0  # nothing from the damaged chunk is handed out
+    # Nothing from the damaged chunk is handed out; the skip is reported with its cause.
+    assert list(reader.items()) == []
+    report = reader.report
+    assert report.chunks_skipped == 1 and report.messages_read == 0
+    assert any("crc" in r.reason.lower() for r in report.skipped)
 
 
 def test_writer_output_read_by_the_stock_reader_matches_hand_written_json(tmp_path) -> None:
