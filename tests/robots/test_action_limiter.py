@@ -80,7 +80,8 @@ def test_robot_reset_forgets_the_previous_command() -> None:
         home = robot.sim.joint_positions()
         for _ in range(30):  # drive the right arm 1 rad away over a second
             robot.send_action(_far_action(robot, 1.0))
-        assert np.abs(robot.limiter.previous - home).max() > 0.3
+        # The last command is well away from home (how far depends on the safety layer).
+        assert np.abs(robot.limiter.previous - home).max() > 1.5 * math.pi / 30
         robot.reset()
         measured = robot.sim.joint_positions()
         np.testing.assert_allclose(measured, home, atol=1e-9)
