@@ -217,7 +217,8 @@ def test_resting_mass_reads_weight_on_the_fingertip(mass: float) -> None:
     # The contact point is on top of the pad, under the plate.
     assert np.linalg.norm(points[i, :2] - pad_now[:2]) < 0.01
     assert points[i, 2] > pad_now[2] + 0.5 * task.pad_radius
-    assert obs["right_index.force_z"] == pytest.approx(f[2])
+    # The recorded observation reads the weight too (the plate presses the pad down).
+    assert -obs["right_index.force_z"] == pytest.approx(weight, rel=0.05)
     others = np.delete(forces, i, axis=0)
     assert np.abs(others).max() < 1e-9
 
@@ -231,12 +232,21 @@ def test_sensor_noise_and_saturation() -> None:
         for _ in range(45):
             r.send_action(hold)
         forces, _ = r.read_tactile()
+        raw = r.sim.tactile()[0][FINGERTIPS.index("left_middle")]
+        recorded = [r.get_observation()[f"left_middle.force_{a}"] for a in "xyz"]
+    assert np.linalg.norm(raw) > 4.0  # about the 4.9 N weight, unclipped
     assert np.linalg.norm(forces[FINGERTIPS.index("left_middle")]) == pytest.approx(2.0)
+    # What is recorded goes through the same sensor model: clipped, same direction.
+    assert np.linalg.norm(recorded) == pytest.approx(2.0)
+    np.testing.assert_allclose(recorded, raw * 2.0 / np.linalg.norm(raw), rtol=1e-6, atol=1e-12)
     cfg = _config()
     cfg.tactile.noise_std = 0.05
     with DexTeleopBimanual(cfg) as r:
         forces, _ = r.read_tactile()
+        obs = r.get_observation()
     assert 0.01 < forces.std() < 0.1
+    recorded = np.array([obs[f"{t}.force_{a}"] for t in FINGERTIPS for a in "xyz"])
+    assert 0.01 < recorded.std() < 0.1  # no contact, so this is the noise alone
 
 
 def test_episode_metadata_records_trial_physics_and_stages() -> None:
