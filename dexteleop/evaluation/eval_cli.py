@@ -49,10 +49,11 @@ from dexteleop.evaluation.trial_metrics import ForceWindow
 
 DEFAULT_TASKS = ("ball_assembly", "stir_in_cup")
 DEFAULT_METHODS = ("none", "pd", "force_tracking", "dexteleop")
-# Seeds of the reported run. Tuning so far used operator seeds 0-4 at nominal physics
-# (the former benchmarks/eval_ball_assembly.py) and the tests use physics seed 0; the
-# reported run uses neither (docs/evaluation.md, "Honesty").
-REPORT_OPERATOR_SEED = 100
+# Seeds of the reported run. Tuning used operator seeds 0-4 (the former
+# benchmarks/eval_ball_assembly.py) and 100-104 (the operator's over-closure calibration,
+# benchmarks/calibrate_operator.py), both at nominal physics; the tests use physics seed 0.
+# The reported run uses none of them (docs/evaluation.md, "Honesty").
+REPORT_OPERATOR_SEED = 200
 REPORT_PHYSICS_SEED = 1
 DEFAULT_OPERATOR = "default"
 

@@ -30,6 +30,22 @@ from dexteleop.robots.models.bimanual_constants import NUM_JOINTS
 COMMAND_TOPIC = "/teleop/command"
 
 
+# The robot's fingertip-force hold (``robot.safety``) protects hardware; it is part of no
+# residual method. The evaluation measures each method's own force regulation (the paper's
+# no-residual baseline squeezes at 31.6 +- 10.5 N, often past the 40 N hold), so the hold is
+# lifted here; joint limits, slew, workspace and arm-distance checks stay on.
+EVAL_MAX_FINGERTIP_FORCE_N = 1e3
+
+
+def evaluation_robot_config(task: str, fps: int) -> Any:
+    """The simulated robot the evaluation records and replays on (no cameras, no force hold)."""
+    from dexteleop.robots import DexTeleopBimanualConfig
+    from dexteleop.robots.safety.safety_config import SafetyConfig
+
+    safety = SafetyConfig(max_fingertip_force=EVAL_MAX_FINGERTIP_FORCE_N)
+    return DexTeleopBimanualConfig(cameras={}, task=task, fps=fps, safety=safety)
+
+
 @dataclass
 class NominalTrajectory:
     """``q_tele`` per tick of one recorded teleoperation.
@@ -111,9 +127,9 @@ def record_scripted(
     """
     from dexteleop.collector import DexTeleopQuest, DexTeleopQuestConfig
     from dexteleop.configs.residual import residual_preset
-    from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig
+    from dexteleop.robots import DexTeleopBimanual
 
-    robot_cfg = DexTeleopBimanualConfig(cameras={}, task=task, fps=fps)
+    robot_cfg = evaluation_robot_config(task, fps)
     teleop_cfg = DexTeleopQuestConfig(source="scripted", fps=fps)
     teleop_cfg.residual = residual_preset("none", control_rate_hz=float(fps))
     teleop_cfg.scripted.task = task
@@ -190,9 +206,9 @@ def _from_tracking_mcap(path: Path, task: str, fps: int, tail_s: float = 1.0) ->
     """Run a tracking-only MCAP through the teleoperator (residual off) to get ``q_tele``."""
     from dexteleop.collector import DexTeleopQuest, DexTeleopQuestConfig
     from dexteleop.configs.residual import residual_preset
-    from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig
+    from dexteleop.robots import DexTeleopBimanual
 
-    robot_cfg = DexTeleopBimanualConfig(cameras={}, task=task, fps=fps)
+    robot_cfg = evaluation_robot_config(task, fps)
     teleop_cfg = DexTeleopQuestConfig(source="mcap", mcap_path=path, fps=fps, engage="auto")
     teleop_cfg.residual = residual_preset("none", control_rate_hz=float(fps))
     q: list[NDArray[np.float64]] = []

@@ -22,7 +22,7 @@ from dexteleop.collector.residual.tactile_residual import TactileResidual
 from dexteleop.configs.residual import ResidualConfig
 from dexteleop.evaluation.aggregation import score_stages
 from dexteleop.evaluation.contact_wrench_probe import ContactWrenchProbe
-from dexteleop.evaluation.nominal_trajectory import NominalTrajectory
+from dexteleop.evaluation.nominal_trajectory import NominalTrajectory, evaluation_robot_config
 from dexteleop.evaluation.trial_metrics import (
     ForceWindow,
     TrialTicks,
@@ -110,9 +110,9 @@ class ReplayRunner:
     def _robot(self, task: str, fps: int) -> Any:
         robot = self._robots.get(task)
         if robot is None or robot.config.fps != fps:
-            from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig
+            from dexteleop.robots import DexTeleopBimanual
 
-            robot = DexTeleopBimanual(DexTeleopBimanualConfig(cameras={}, task=task, fps=fps))
+            robot = DexTeleopBimanual(evaluation_robot_config(task, fps))
             robot.connect()
             self._robots[task] = robot
         return robot
