@@ -44,10 +44,10 @@ class HardwareCommandLog:
         return out
 
 
-class DryRunArmDriver:
-    """Forwards reads to ``inner``; logs ``send_joint_targets`` and ``stop`` without sending."""
+class _DryRunDriver:
+    """Shared part of the dry-run wrappers: connection calls go to ``inner``."""
 
-    def __init__(self, inner: ArmDriver, log: HardwareCommandLog) -> None:
+    def __init__(self, inner: ArmDriver | HandDriver, log: HardwareCommandLog) -> None:
         self.inner = inner
         self.log = log
         self.name = inner.name
@@ -57,6 +57,12 @@ class DryRunArmDriver:
 
     def disconnect(self) -> None:
         self.inner.disconnect()
+
+
+class DryRunArmDriver(_DryRunDriver):
+    """Forwards reads to ``inner``; logs ``send_joint_targets`` and ``stop`` without sending."""
+
+    inner: ArmDriver
 
     def send_joint_targets(self, q: ArrayLike) -> None:
         self.log.add(self.name, "joint_targets", as_arm_target(q))
@@ -71,19 +77,10 @@ class DryRunArmDriver:
         self.log.add(self.name, "stop")
 
 
-class DryRunHandDriver:
+class DryRunHandDriver(_DryRunDriver):
     """Forwards reads to ``inner``; logs ``send_joint_targets`` without sending."""
 
-    def __init__(self, inner: HandDriver, log: HardwareCommandLog) -> None:
-        self.inner = inner
-        self.log = log
-        self.name = inner.name
-
-    def connect(self) -> None:
-        self.inner.connect()
-
-    def disconnect(self) -> None:
-        self.inner.disconnect()
+    inner: HandDriver
 
     def is_connected(self) -> bool:
         return self.inner.is_connected()
