@@ -27,7 +27,8 @@ import numpy as np
 from dexteleop.collector import DexTeleopQuest, DexTeleopQuestConfig
 from dexteleop.collector.tracking.scripted.operator_imperfections import OperatorImperfections
 from dexteleop.configs.residual import residual_preset
-from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig
+from dexteleop.evaluation.nominal_trajectory import evaluation_robot_config
+from dexteleop.robots import DexTeleopBimanual
 
 RESULTS = Path(__file__).resolve().parent / "results"
 THUMBS = {"left": 0, "right": 5}  # canonical fingertip order
@@ -37,7 +38,8 @@ CONTACT_N = 0.2
 
 def run_episode(task: str, seed: int, imperfections: OperatorImperfections) -> dict:
     """One closed-loop episode, residual off; thumb force statistics per hand [N]."""
-    robot_cfg = DexTeleopBimanualConfig(cameras={}, task=task)
+    # The evaluation's robot (force hold lifted): the calibrated squeeze is the one it replays.
+    robot_cfg = evaluation_robot_config(task, fps=30)
     teleop_cfg = DexTeleopQuestConfig(source="scripted")
     teleop_cfg.residual = residual_preset("none")
     teleop_cfg.scripted.task = task
