@@ -44,7 +44,8 @@ want=$(cat pyproject.toml plugins/*/pyproject.toml plugins/*/*/__init__.py | sha
 if [[ ! -f "$stamp" || "$(cat "$stamp")" != "$want" ]]; then
   echo "bootstrap: installing dexteleop and dependencies into .venv (first run takes a few minutes)"
   .venv/bin/python -m pip install --quiet --upgrade pip
-  .venv/bin/python -m pip install --quiet -e '.[dev]'
+  # The ray extra too, so the tests run dexteleop-eval's Ray executor (local mode).
+  .venv/bin/python -m pip install --quiet -e '.[dev,ray]'
   # LeRobot plugin entries (lerobot_robot_dexteleop, lerobot_teleoperator_dexteleop): stock
   # lerobot-record then knows --robot.type=dexteleop_bimanual and --teleop.type=dexteleop_quest.
   .venv/bin/python -m pip install --quiet --no-deps plugins/lerobot_robot_dexteleop \

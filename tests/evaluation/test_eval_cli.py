@@ -84,7 +84,17 @@ def test_an_interrupted_run_resumes_without_losing_or_repeating_trials(tmp_path:
 @pytest.mark.skipif(
     __import__("importlib").util.find_spec("ray") is None, reason="ray not installed (extra)"
 )
-def test_ray_executor_in_local_mode(tmp_path: Path) -> None:
-    out = tmp_path / "eval"
-    assert main(_args(out, "--trials", "1", "--executor", "ray", "--no-plots")) == 0
-    assert len(_rows(out)) == 2
+def test_ray_executor_in_local_mode_gives_the_serial_results(tmp_path: Path) -> None:
+    # Physics is deterministic per trial, so where a trial runs must not change its row.
+    ray_out, serial_out = tmp_path / "ray", tmp_path / "serial"
+    assert main(_args(ray_out, "--trials", "2", "--executor", "ray", "--no-plots")) == 0
+    assert main(_args(serial_out, "--trials", "2", "--executor", "serial", "--no-plots")) == 0
+    timing = {"wall_s", "cpu_s"}
+
+    def by_key(out: Path) -> dict[tuple[str, str], dict[str, str]]:
+        rows = {(r["method"], r["trial"]): r for r in _rows(out)}
+        return {k: {c: v for c, v in r.items() if c not in timing} for k, r in rows.items()}
+
+    ray_rows, serial_rows = by_key(ray_out), by_key(serial_out)
+    assert len(ray_rows) == 4
+    assert ray_rows == serial_rows
