@@ -9,10 +9,14 @@ Reports per run: loop rate, dropped ticks (late ticks + encoder drops), tick p50
 control thread's stages (observe, teleop, act, hand-off) and the frame sink's (image wait,
 dataset/MCAP write, viewer log, worker render time), ``.rrd`` size, and the machine's
 load average before and after (the machine may be shared: read the figures with it).
+Each drop is listed (tick, time into the episode, how late, the tick's stages), with every
+garbage collection over 5 ms (time since the session started), to show where drops come
+from.
 
 Usage::
 
     python benchmarks/bench_record.py [--seconds 60] [--viewer none rrd display] [--sync]
+        [--no_realtime]
 
 JSON goes to ``benchmarks/results/record.json`` (``--output``).
 """
@@ -20,6 +24,7 @@ JSON goes to ``benchmarks/results/record.json`` (``--output``).
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import platform
@@ -86,13 +91,29 @@ def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any
         keyboard=False,
         status_line=False,
         async_cameras=not args.sync,
+        realtime=not args.no_realtime,
     )
+    gc_events: list[dict[str, float]] = []
+    gc_t0: dict[str, float] = {}
+
+    def gc_probe(phase: str, info: dict[str, int]) -> None:
+        # Every collection with its generation and duration, to match against the drops.
+        now = time.perf_counter()
+        if phase == "start":
+            gc_t0["t"] = now
+        elif "t" in gc_t0:
+            gc_events.append(
+                {"gen": info["generation"], "t_s": now, "ms": 1e3 * (now - gc_t0["t"])}
+            )
+
+    gc.callbacks.append(gc_probe)
     load0 = os.getloadavg()
     ru0 = resource.getrusage(resource.RUSAGE_SELF)
     ch0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     summary = record(cfg)
     wall = time.perf_counter() - t0
+    gc.callbacks.remove(gc_probe)
     load1 = os.getloadavg()
     ru1 = resource.getrusage(resource.RUSAGE_SELF)
     ch1 = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -130,6 +151,20 @@ def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any
             2,
         ),
         "rate_warnings": summary.rate_warnings,
+        "drop_events": ep.drop_events,
+        "gc": {
+            f"gen{g}": {
+                "count": len(ms := [e["ms"] for e in gc_events if e["gen"] == g]),
+                "max_ms": round(max(ms), 2) if ms else 0.0,
+                "total_ms": round(sum(ms), 1),
+            }
+            for g in (0, 1, 2)
+        },
+        "gc_over_5ms": [
+            {"gen": e["gen"], "t_s": round(e["t_s"] - t0, 2), "ms": round(e["ms"], 1)}
+            for e in gc_events
+            if e["ms"] > 5.0
+        ],
         "load_average_1min_before_after": [round(load0[0], 2), round(load1[0], 2)],
     }
     if rrd is not None:
@@ -150,6 +185,12 @@ def main() -> None:
         "--viewer", nargs="+", default=["none", "rrd"], choices=["none", "rrd", "display"]
     )
     ap.add_argument("--sync", action="store_true", help="render inside the tick (old design)")
+    ap.add_argument(
+        "--no_realtime",
+        action="store_true",
+        help="helpers at the control thread's priority, full GC collections mid-episode "
+        "(the previous behaviour, for comparison)",
+    )
     ap.add_argument("--output", type=Path, default=Path("benchmarks/results/record.json"))
     ap.add_argument("--one", default=None, help=argparse.SUPPRESS)  # child: one viewer run
     args = ap.parse_args()
@@ -171,6 +212,7 @@ def main() -> None:
             child += ["--seconds", str(args.seconds), "--width", str(args.width)]
             child += ["--height", str(args.height), "--cameras", str(args.cameras)]
             child += ["--fps", str(args.fps), "--task", args.task] + (["--sync"] * args.sync)
+            child += ["--no_realtime"] * args.no_realtime
             subprocess.run(child, check=True)
             runs.append(json.loads(Path(tmp.name).read_text()))
     out = {
@@ -182,6 +224,7 @@ def main() -> None:
         "episode_s": args.seconds,
         "task": args.task,
         "cameras_rendered": "inside the tick" if args.sync else "render worker process",
+        "realtime": not args.no_realtime,
         "runs": runs,
         "machine": {
             "cpu_count": os.cpu_count(),

@@ -118,11 +118,20 @@ def main() -> None:
     clean = np.stack([to_hand_local(f, "right") for f in joints])
     scale = OperatorCalibration().calibrate_hand("right", clean[0])
     base = get_retarget_preset("dexpilot_pip_smooth")
+    default = get_retarget_preset("dexpilot_pip")
     configs = {
-        "unfiltered": base.with_options(filter=RetargetFilter()),
-        "preset": base,  # the shipped preset, its filter included
-        "joints_filter": base.with_options(filter=replace(base.filter, target="joints")),
-        "keypoints_filter": base.with_options(filter=replace(base.filter, target="keypoints")),
+        # The default preset (no filter, the evaluation's weights).
+        "unfiltered": default,
+        # The smooth preset's lighter weights, no filter.
+        "light_unfiltered": get_retarget_preset("dexpilot_pip_light"),
+        "preset": base,  # the shipped smooth preset, its filter included
+        # Its One-Euro filter without the speed limit.
+        "no_speed_limit": base.with_options(filter=replace(base.filter, max_speed=0.0)),
+        # The previous smooth preset: One-Euro 1 Hz, beta 0.05, d_cutoff 1 Hz, default weights.
+        "previous_filter": default.with_options(filter=RetargetFilter("joints", 1.0, 0.05, 1.0)),
+        "keypoints_filter": base.with_options(
+            filter=RetargetFilter("keypoints", base.filter.min_cutoff, 10.0, base.filter.d_cutoff)
+        ),
     }
     if args.sweep:
         for target in ("keypoints", "joints"):

@@ -53,12 +53,18 @@ class RetargetFilter:
         min_cutoff: cutoff at rest [Hz].
         beta: cutoff increase per unit speed [Hz per m/s or per rad/s].
         d_cutoff: cutoff of the speed estimate [Hz].
+        max_speed: joint speed limit of the output [rad/s] (0: none); with the
+            ``joints`` target it caps each frame's change at ``max_speed * dt``, so the
+            rare large jump (a pinch pair switching, a tracking glitch) is spread over
+            frames while motion slower than the limit passes with no lag. It keeps
+            limiting across tracking losses (the robot hand moves from where it is).
     """
 
     target: str = "none"
     min_cutoff: float = 1.0
     beta: float = 0.0
     d_cutoff: float = 1.0
+    max_speed: float = 0.0
 
     def __post_init__(self) -> None:
         if self.target not in FILTER_TARGETS:
@@ -69,6 +75,11 @@ class RetargetFilter:
             raise ConfigError(
                 f"retarget filter: min_cutoff={self.min_cutoff}, d_cutoff={self.d_cutoff} "
                 f"(expected > 0 Hz), beta={self.beta} (expected >= 0)"
+            )
+        if not self.max_speed >= 0 or (self.max_speed > 0 and self.target != "joints"):
+            raise ConfigError(
+                f"retarget filter: max_speed={self.max_speed} rad/s with target "
+                f"{self.target!r}; expected >= 0, and > 0 only with target 'joints'"
             )
 
 
@@ -127,8 +138,14 @@ class RetargetPreset:
         return replace(self, **changes)
 
 
-def _tip_vectors(pinch_distance: float) -> tuple[TargetVector, ...]:
-    """Wrist-to-tip (5) and tip-to-tip (10) vectors; the 4 thumb pairs project."""
+def _tip_vectors(
+    pinch_distance: float, finger_pair_weight: float = 1.0
+) -> tuple[TargetVector, ...]:
+    """Wrist-to-tip (5) and tip-to-tip (10) vectors; the 4 thumb pairs project.
+
+    ``finger_pair_weight``: weight of the 6 tip-to-tip pairs without the thumb (they repeat
+    what the wrist-to-tip vectors already say, and pull the tips off them).
+    """
     out = [
         TargetVector("wrist", f"{h}_tip", "hand_C_MC", f"{r}_fingertip")
         for h, r in zip(_HUMAN_FINGERS, _ROBOT_FINGERS, strict=True)
@@ -141,6 +158,7 @@ def _tip_vectors(pinch_distance: float) -> tuple[TargetVector, ...]:
                     f"{_HUMAN_FINGERS[j]}_tip",
                     f"{_ROBOT_FINGERS[i]}_fingertip",
                     f"{_ROBOT_FINGERS[j]}_fingertip",
+                    weight=1.0 if i == 0 else finger_pair_weight,
                     project=i == 0,
                     contact_distance=pinch_distance if i == 0 else 0.0,
                 )
@@ -168,22 +186,32 @@ def _pip_vectors(weight: float) -> tuple[TargetVector, ...]:
 # leave about 1 cm between the two frames.
 PINCH_DISTANCE = 0.01
 
-# Joint-space One-Euro smoothing of the solved hand (benchmarks/bench_retarget_filter.py):
-# with 1 cm tracking noise it brings the largest one-frame joint jump on the real sequence
-# from 1.27 rad to 0.27 rad, for about 100 ms of lag. Chosen on noise seed 0, then frozen.
-# Opt-in (the ``*_smooth`` presets), not the default: the lag costs the open-loop scripted
-# operator its grasps (docs/method.md, "Retargeting output filter").
-SMOOTH_JOINTS = RetargetFilter("joints", min_cutoff=1.0, beta=0.05, d_cutoff=1.0)
+# Joint-space One-Euro smoothing of the solved hand plus a joint speed limit
+# (benchmarks/bench_retarget_filter.py, real sequence, 1 cm tracking noise): a 2 Hz cutoff at
+# rest that opens fast with speed (beta 0.5 per rad/s, speed estimate at 0.3 Hz so noise does
+# not open it), and 7.5 rad/s (0.25 rad a frame at 30 Hz) for the rare large jump. Chosen
+# on noise seed 0, then frozen. Opt-in (the ``*_smooth`` presets), not the default: its
+# lag costs the open-loop scripted operator grasps (docs/method.md, "Retargeting output
+# filter").
+SMOOTH_JOINTS = RetargetFilter("joints", min_cutoff=2.0, beta=0.5, d_cutoff=0.3, max_speed=7.5)
 
 _TIPS = _tip_vectors(PINCH_DISTANCE)
 _TIPS_PIPS = _tip_vectors(PINCH_DISTANCE) + _pip_vectors(0.5)
+# Lighter posture (PIP 0.25) and finger-pair (0.25) weights: wrist-to-tip and thumb-pair
+# errors both fall on the real sequence (bench_retarget_filter.py). Used by the smooth
+# presets only, for now: the default's weights are what the evaluation was run with.
+_TIPS_PIPS_LIGHT = _tip_vectors(PINCH_DISTANCE, finger_pair_weight=0.25) + _pip_vectors(0.25)
 RETARGET_PRESETS: dict[str, RetargetPreset] = {
     # No output filter: lowest latency.
     "dexpilot": RetargetPreset("dexpilot", _TIPS),
     "dexpilot_pip": RetargetPreset("dexpilot_pip", _TIPS_PIPS),
-    # One-Euro smoothing for noisy tracking, about 100 ms of lag.
+    # One-Euro smoothing and a speed limit for noisy tracking, about 67 ms of lag.
     "dexpilot_smooth": RetargetPreset("dexpilot_smooth", _TIPS, filter=SMOOTH_JOINTS),
-    "dexpilot_pip_smooth": RetargetPreset("dexpilot_pip_smooth", _TIPS_PIPS, filter=SMOOTH_JOINTS),
+    "dexpilot_pip_smooth": RetargetPreset(
+        "dexpilot_pip_smooth", _TIPS_PIPS_LIGHT, filter=SMOOTH_JOINTS
+    ),
+    # The smooth preset's weights without its filter (lowest latency).
+    "dexpilot_pip_light": RetargetPreset("dexpilot_pip_light", _TIPS_PIPS_LIGHT),
 }
 DEFAULT_RETARGET_PRESET = "dexpilot_pip"
 

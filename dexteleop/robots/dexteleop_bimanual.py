@@ -30,6 +30,7 @@ from lerobot.utils.errors import DeviceAlreadyConnectedError, DeviceNotConnected
 from numpy.typing import NDArray
 
 from dexteleop.errors import ActionError
+from dexteleop.realtime_priority import HELPER_NICE
 from dexteleop.robots.action_limiter import ActionLimiter
 from dexteleop.robots.config_dexteleop_bimanual import DexTeleopBimanualConfig
 from dexteleop.robots.drivers.driver_backend import DriverBackend
@@ -314,10 +315,11 @@ class DexTeleopBimanual(Robot):
         self._require_connected()
         return self.sim.render_async(frame_index, jpeg_quality=jpeg_quality)
 
-    def start_image_worker(self) -> float:
-        """Start the render worker and probe it; returns its render time per frame [s]."""
+    def start_image_worker(self, nice: int = HELPER_NICE) -> float:
+        """Start the render worker (``nice``: its nice increment over this process) and
+        probe it; returns its render time per frame [s]."""
         self._require_connected()
-        worker = self.sim.start_render_worker()
+        worker = self.sim.start_render_worker(nice=nice)
         times = []
         for k in range(5):
             times.append(worker.submit(-1 - k, self.sim.data).result().render_s)

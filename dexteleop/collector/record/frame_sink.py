@@ -21,6 +21,7 @@ from typing import Any
 
 from dexteleop.datasets.episode_writer import EpisodeWriter
 from dexteleop.datasets.teleop_step import TeleopStep
+from dexteleop.realtime_priority import lower_thread_priority
 
 
 @dataclass
@@ -60,15 +61,23 @@ class FrameSink:
         viewer: object with ``log_tick(observation, step, sent, jpeg=...)`` (or None).
         max_pending: frames that may wait before :meth:`put` blocks the control loop
             (the backlog then shows up as late ticks rather than unbounded memory).
+        nice: nice increment of the sink thread (and so of the video encoder threads it
+            starts, which inherit it): the control thread gets the contended core first.
     """
 
     def __init__(
-        self, writer: EpisodeWriter | None, viewer: Any | None, max_pending: int = 60
+        self,
+        writer: EpisodeWriter | None,
+        viewer: Any | None,
+        max_pending: int = 60,
+        nice: int = 0,
     ) -> None:
         self.writer = writer
         self.viewer = viewer
         self._queue: queue.Queue[Any] = queue.Queue(maxsize=max_pending)
         self._error: BaseException | None = None
+        self.nice = nice
+        self.native_id: int | None = None  # the sink thread's OS id, once it runs
         self._thread = threading.Thread(target=self._run, name="dexteleop-frame-sink", daemon=True)
         self.frames_done = 0
         # Per frame [s]: waiting for its images, dataset + MCAP write, viewer logging, and
@@ -115,6 +124,9 @@ class FrameSink:
             raise err
 
     def _run(self) -> None:
+        self.native_id = threading.get_native_id()
+        if self.nice:
+            lower_thread_priority(self.nice)
         while True:
             item = self._queue.get()
             if item is None:

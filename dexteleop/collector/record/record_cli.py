@@ -215,6 +215,7 @@ def _record(
             status=StatusLine(enabled=cfg.status_line),
             save_untracked=cfg.save_untracked_episodes,
             async_images=cfg.async_cameras,
+            realtime=cfg.realtime,
         )
 
         def announce(saved: SavedEpisode) -> None:

@@ -82,6 +82,9 @@ class DexTeleopRecordConfig:
             raw RGB (about 0.9 MB per 640x480 image).
         async_cameras: render the simulated cameras in a worker process off the control path
             (false: render inside the control tick, as stock ``lerobot-record`` does).
+        realtime: keep the control tick on time: the render worker, frame sink and
+            encoder threads run at a lower priority (nice +5) than the control thread, and
+            full garbage collections wait for the end of each episode.
         verbose: print the video encoder's own statistics (libx264 prints ~25 lines per
             stream and episode); otherwise FFmpeg logs only errors.
         keyboard: read keys (right/n next, left/r re-record, esc/q stop) when a TTY exists.
@@ -101,6 +104,7 @@ class DexTeleopRecordConfig:
     display_image_every: int = 3
     display_jpeg_quality: int = 80
     async_cameras: bool = True
+    realtime: bool = True
     verbose: bool = False
     keyboard: bool = True
     status_line: bool = True

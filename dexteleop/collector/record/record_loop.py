@@ -42,6 +42,7 @@ from dexteleop.datasets.dataset_schema import FORCE_KEYS, JOINT_KEYS
 from dexteleop.datasets.episode_writer import EpisodeWriter, SavedEpisode
 from dexteleop.datasets.teleop_step import TeleopStep
 from dexteleop.errors import RecordingError
+from dexteleop.realtime_priority import HELPER_NICE, EpisodeGC
 
 logger = logging.getLogger(__name__)
 
@@ -59,6 +60,9 @@ class PhaseResult:
     faults: list[dict[str, Any]] = field(default_factory=list)
     # Control-thread time per stage [s] (observe, teleop, act, hand_off; sync: write, view).
     stage_s: dict[str, list[float]] = field(default_factory=dict)
+    # One record per drop: tick index, time into the phase [s], slots skipped, how late the
+    # tick ended [ms] and its duration and stages [ms] (where the drops come from).
+    drop_events: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def loop_hz(self) -> float:
@@ -100,6 +104,9 @@ class RecordLoop:
             is set aside: not in the dataset, its MCAP in ``raw/interrupted/``).
         async_images: render cameras off the control path when the robot can
             (``request_images``); False renders them inside ``get_observation``.
+        realtime: keep the control thread on time: the frame sink (and the encoder
+            threads it starts) run at a lower priority, and full garbage collections wait
+            for the end of a phase (:mod:`dexteleop.realtime_priority`).
     """
 
     def __init__(
@@ -120,6 +127,7 @@ class RecordLoop:
         sleep: Callable[[float], None] = time.sleep,
         save_untracked: bool = False,
         async_images: bool = True,
+        realtime: bool = True,
     ) -> None:
         self.robot = robot
         self.teleop = teleop
@@ -145,6 +153,8 @@ class RecordLoop:
         self.rate_warnings: list[str] = []
         self._checked_rate = False
         self._stage: dict[str, float] = {}
+        self.realtime = realtime
+        self._gc = EpisodeGC()
 
     # ------------------------------------------------------------- pipeline
     def start(self) -> None:
@@ -152,8 +162,8 @@ class RecordLoop:
         hold the rate: render time per frame against the period, and the load average."""
         if self._sink is not None or not self.async_images:
             return
-        render_s = float(self.robot.start_image_worker())
-        self._sink = FrameSink(self.writer, self.viewer)
+        render_s = float(self.robot.start_image_worker(nice=HELPER_NICE if self.realtime else 0))
+        self._sink = FrameSink(self.writer, self.viewer, nice=HELPER_NICE if self.realtime else 0)
         n_cams = len(getattr(self.robot, "cameras", {}))
         logger.info(
             "cameras render off the control path: %.1f ms per frame (%d cameras) for a "
@@ -320,9 +330,27 @@ class RecordLoop:
             dataset_index=episode if self._first_index else None,
         )
         quality = self._quality() if record else None
-        warned: set[str] = set()
         n_ticks = round(duration_s * self.fps)
         self.start()
+        if self.realtime:
+            self._gc.begin()
+        try:
+            self._run_ticks(res, status, record, n_ticks, quality)
+        finally:
+            self._gc.end()
+        if self._sink is not None:
+            self._sink.flush()  # every frame of the phase is in the writer before a save
+        if record and self.writer is not None:
+            res.dropped += self.writer.video_dropped_frames
+        status.dropped = res.dropped
+        self.status_line.update(status, force=True)
+        return res
+
+    def _run_ticks(
+        self, res: PhaseResult, status: RecordStatus, record: bool, n_ticks: int, quality: Any
+    ) -> None:
+        """The phase's ticks on a fixed schedule (see the module docstring for drops)."""
+        warned: set[str] = set()
         t_start = self.clock()
         deadline = t_start
         while res.ticks < n_ticks and not self.control.end_phase:
@@ -351,6 +379,16 @@ class RecordLoop:
                 missed = int(late // self.period)
                 res.dropped += missed
                 deadline += missed * self.period
+                res.drop_events.append(
+                    {
+                        "tick": res.ticks - 1,
+                        "t_s": round(t1 - t_start, 3),
+                        "missed": missed,
+                        "late_ms": round(1e3 * late, 2),
+                        "tick_ms": round(1e3 * (t1 - t0), 2),
+                        "stage_ms": {k: round(1e3 * v, 2) for k, v in self._stage.items()},
+                    }
+                )
             elif late < 0:
                 self.sleep(-late)
             elapsed = self.clock() - t_start
@@ -366,13 +404,6 @@ class RecordLoop:
                 status.quality = quality.status_text() if quality.degraded() else ""
             self.status_line.update(status)
         res.duration_s = self.clock() - t_start
-        if self._sink is not None:
-            self._sink.flush()  # every frame of the phase is in the writer before a save
-        if record and self.writer is not None:
-            res.dropped += self.writer.video_dropped_frames
-        status.dropped = res.dropped
-        self.status_line.update(status, force=True)
-        return res
 
     def _warn_live(self, quality: Any, elapsed: float, warned: set[str]) -> None:
         """Print each crossed quality threshold once per episode, as it happens."""

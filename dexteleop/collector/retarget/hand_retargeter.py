@@ -183,6 +183,7 @@ class HandRetargeter:
             OneEuroFilter(f.min_cutoff, f.beta, f.d_cutoff) if f.target != "none" else None
         )
         self.filter_target = f.target
+        self.max_speed = f.max_speed
         self.num_failures = 0
         self.last_failure: str | None = None
         self.reset(q_init)
@@ -195,6 +196,7 @@ class HandRetargeter:
             raise ConfigError(f"q has shape {q0.shape} or non-finite values; expected (22,) rad")
         self.q_last = np.clip(q0, self.lower, self.upper)
         self.projected = np.zeros(self.num_vectors, dtype=bool)
+        self._q_out_last: NDArray[np.float64] | None = None  # last output (speed limit)
         self.reset_filter()
 
     def reset_filter(self) -> None:
@@ -397,6 +399,10 @@ class HandRetargeter:
         if self.filter is not None and self.filter_target == "joints":
             # A convex blend of in-limit solutions stays inside the limits.
             q_out = self.filter(result.q, dt)
+            if self.max_speed > 0 and self._q_out_last is not None and dt > 0:
+                step = self.max_speed * dt
+                q_out = self._q_out_last + np.clip(q_out - self._q_out_last, -step, step)
+            self._q_out_last = q_out
         return RetargetResult(
             q_out.copy(),
             result.cost,

@@ -7,6 +7,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dexteleop.errors import ModelError
+from dexteleop.realtime_priority import HELPER_NICE
 from dexteleop.robots.models.bimanual_constants import (
     FINGERTIPS,
     JOINT_NAMES,
@@ -148,10 +149,11 @@ class BimanualSim:
         return renderer.render()
 
     # ---------------------------------------------------- rendering off the control path
-    def start_render_worker(self) -> CameraRenderWorker:
-        """Start (once) the child process that renders the cameras for :meth:`render_async`."""
+    def start_render_worker(self, nice: int = HELPER_NICE) -> CameraRenderWorker:
+        """Start (once) the child process that renders the cameras for :meth:`render_async`
+        (``nice``: its nice increment over this process)."""
         if self._render_worker is None:
-            worker = CameraRenderWorker(self.model, self.camera_sizes)
+            worker = CameraRenderWorker(self.model, self.camera_sizes, nice=nice)
             worker.start()
             self._render_worker = worker
         return self._render_worker

@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dexteleop.errors import ModelError
+from dexteleop.realtime_priority import HELPER_NICE, lower_process_priority
 
 logger = logging.getLogger(__name__)
 
@@ -189,16 +190,24 @@ class CameraRenderWorker:
     Args:
         model: the compiled scene (the worker gets its own copy).
         camera_sizes: camera name -> (width, height) [px].
-        num_slots: frames that may be in flight at once (shared-memory image slots).
+        num_slots: frames that may be in flight at once (shared-memory image slots). A
+            full ring blocks the control loop's :meth:`submit`, so it is sized for half a
+            second at 30 Hz of the worker falling behind (16 slots of three 640x480 images
+            take 44 MB, within a container's default 64 MB ``/dev/shm``).
+        nice: nice increment of the worker process relative to this one: its images are
+            off the control path and buffered, so the control loop gets a contended core
+            first (0: same priority).
     """
 
     def __init__(
         self,
         model: mujoco.MjModel,
         camera_sizes: Mapping[str, tuple[int, int]],
-        num_slots: int = 8,
+        num_slots: int = 16,
+        nice: int = HELPER_NICE,
     ) -> None:
         self.model = model
+        self.nice = nice
         self.camera_sizes = dict(camera_sizes)
         for name in self.camera_sizes:
             if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name) < 0:
@@ -213,6 +222,11 @@ class CameraRenderWorker:
         self._shm: shared_memory.SharedMemory | None = None
 
     # ------------------------------------------------------------- lifecycle
+    @property
+    def pid(self) -> int | None:
+        """The worker process id while it runs."""
+        return self._proc.pid if self._proc is not None else None
+
     @property
     def running(self) -> bool:
         return self._proc is not None and self._proc.poll() is None
@@ -237,6 +251,10 @@ class CameraRenderWorker:
         self._resp_r = Connection(os.dup(self._proc.stdout.fileno()))
         self._proc.stdin.close()
         self._proc.stdout.close()
+        if self.nice:
+            # Before the child gets its model: the renderer's (and GL driver's) threads,
+            # created after, inherit the value.
+            lower_process_priority(self._proc.pid, self.nice)
         self._req_w.send((self.model, self.camera_sizes, self._shm.name, self.num_slots))
         if not self._resp_r.poll(timeout_s):
             self.close()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -79,11 +81,61 @@ def test_filter_shrinks_joint_jumps_under_noise_and_stays_in_limits(noisy_run) -
 
 def test_tracking_loss_reset_lets_the_next_frame_through(human_sequence) -> None:
     local = to_hand_local(human_sequence[0], "right")
-    preset = get_retarget_preset("dexpilot_pip_smooth")
+    smooth = get_retarget_preset("dexpilot_pip_smooth")
+    preset = smooth.with_options(filter=replace(smooth.filter, max_speed=0.0))
     rt = HandRetargeter("right", preset)
-    raw = HandRetargeter("right", "dexpilot_pip")
+    raw = HandRetargeter("right", "dexpilot_pip_light")
     for _ in range(3):
         rt.retarget(np.zeros((26, 3)) + local * 0.2, DT)  # a different pose before the gap
     raw.q_last, raw.projected = rt.q_last.copy(), rt.projected.copy()
     rt.reset_filter()
     np.testing.assert_allclose(rt.retarget(local, DT).q, raw.retarget(local, DT).q)
+
+
+def test_speed_limit_caps_every_frame_also_across_a_tracking_loss(human_sequence) -> None:
+    local = to_hand_local(human_sequence[0], "right")
+    preset = get_retarget_preset("dexpilot_pip_smooth")
+    assert preset.filter.max_speed > 0
+    rt = HandRetargeter("right", preset)
+    raw = HandRetargeter("right", "dexpilot_pip_light")
+    q_prev = rt.retarget(local * 0.2, DT).q  # a pose far from the next one
+    raw.q_last = rt.q_last.copy()
+    rt.reset_filter()  # tracking lost, then found again at another pose
+    q = rt.retarget(local, DT).q
+    q_raw = raw.retarget(local, DT).q
+    step = preset.filter.max_speed * DT
+    assert np.abs(q_raw - q_prev).max() > 2 * step  # unlimited, the hand would jump
+    assert np.abs(q - q_prev).max() == pytest.approx(step)  # limited to one frame's step
+    with pytest.raises(ConfigError, match="max_speed"):
+        RetargetFilter("keypoints", max_speed=5.0)
+
+
+def test_smooth_preset_keeps_the_largest_jump_at_the_peers_figure(noisy_run) -> None:
+    # dex-retargeting as shipped (low-pass filtered) jumps by at most 0.29 rad a frame on
+    # this sequence with 1 cm of noise; the One-Euro filter alone does not get there.
+    _, q_f = noisy_run["dexpilot_pip_smooth"]
+    assert np.abs(np.diff(q_f[10:], axis=0)).max() <= 0.29
+
+
+def _clean_errors(local: np.ndarray, scale: float, name: str) -> tuple[float, float]:
+    """Mean wrist-to-tip and far thumb-pair vector errors on the clean sequence [mm]."""
+    preset = get_retarget_preset(name)
+    rt = HandRetargeter("right", preset, hand_scale=scale)
+    q = [rt.retarget(f, DT).q for f in local]
+    robot = np.array([rt._vectors.vectors(rt.kinematics.chain_transforms(x)) for x in q])
+    human = np.array([rt.compute_human_vectors(f) for f in local])
+    err = np.linalg.norm(robot - human, axis=2)[10:] * 1e3
+    vecs = preset.vectors
+    wrist = [k for k, v in enumerate(vecs) if v.human_origin == "wrist" and "_tip" in v.human_task]
+    thumb = [k for k, v in enumerate(vecs) if v.project]
+    far = np.linalg.norm(human[10:, thumb], axis=2) > preset.d_escape
+    return float(err[:, wrist].mean()), float(err[:, thumb][far].mean())
+
+
+def test_light_weights_cut_the_wrist_tip_error_without_losing_the_thumb(human_sequence) -> None:
+    local = np.stack([to_hand_local(f, "right") for f in human_sequence])
+    scale = OperatorCalibration().calibrate_hand("right", local[0])
+    wrist_d, thumb_d = _clean_errors(local, scale, "dexpilot_pip")
+    wrist_l, thumb_l = _clean_errors(local, scale, "dexpilot_pip_light")
+    assert wrist_l < wrist_d - 0.5  # 8.6 -> 7.6 mm on this sequence
+    assert thumb_l <= thumb_d  # 5.4 -> 5.0 mm

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -12,6 +13,7 @@ import pytest
 from dexteleop.collector.record.record_loop import RecordLoop
 from dexteleop.datasets.dataset_schema import JOINT_KEYS
 from dexteleop.errors import ModelError
+from dexteleop.realtime_priority import HELPER_NICE
 from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig, SimCameraConfig
 from dexteleop.robots.sim.camera_render_worker import CameraRenderWorker
 
@@ -139,7 +141,7 @@ class _SlowCamerasRobot:
     def __init__(self) -> None:
         self.cameras = {"head": object()}
 
-    def start_image_worker(self) -> float:
+    def start_image_worker(self, nice: int = 0) -> float:
         return 0.05  # 50 ms per frame against a 33 ms period
 
 
@@ -159,3 +161,14 @@ def test_start_up_says_when_the_rate_cannot_be_held(caplog) -> None:
     loop.close()
     assert any("50.0 ms per frame" in w and "33.3 ms period" in w for w in loop.rate_warnings)
     assert "cannot hold the rate" in caplog.text
+
+
+@pytest.mark.skipif(not hasattr(os, "getpriority"), reason="no process priorities")
+def test_worker_process_yields_to_the_control_process(robot) -> None:
+    sim = robot.sim
+    own = os.getpriority(os.PRIO_PROCESS, 0)
+    with CameraRenderWorker(sim.model, sim.camera_sizes, nice=HELPER_NICE) as worker:
+        assert worker.pid is not None
+        assert os.getpriority(os.PRIO_PROCESS, worker.pid) == min(19, own + HELPER_NICE)
+        worker.render_now(0, sim.data)  # renders at that priority
+    assert os.getpriority(os.PRIO_PROCESS, 0) == own

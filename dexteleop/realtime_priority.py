@@ -1,0 +1,106 @@
+"""Keeping the control thread on time: helper threads and processes yield to it, and the
+garbage collector never runs a full collection in the middle of an episode.
+
+Why: on a small machine the control tick shares two cores with the render worker process,
+three video encoder threads (each with its own libx264 threads), the frame sink and the
+viewer. Any of them can take the core the tick needs; a full (generation-2) collection in a
+process that imported LeRobot and torch walks about a million objects and stalls every
+thread for tens of milliseconds. Both show up as late ticks.
+
+- :func:`lower_thread_priority` raises the nice value of one thread (Linux: nice values are
+  per thread, and threads a thread creates inherit its value, so nicing the frame sink also
+  nices the encoder threads it starts). Raising a nice value needs no privileges.
+- :class:`EpisodeGC` collects and freezes everything alive after set-up (the imported
+  modules, the models: never garbage, never scanned again) and holds full collections off
+  during a phase; young-generation collections, which are short, keep running.
+"""
+
+from __future__ import annotations
+
+import gc
+import logging
+import os
+import threading
+
+logger = logging.getLogger(__name__)
+
+# Nice increment of the helpers (render worker, frame sink, encoders, viewer threads)
+# relative to the control thread: at +5 the scheduler gives the control thread about 3x
+# their share of a contended core, and the helpers still use every idle cycle.
+HELPER_NICE = 5
+
+# Generation-2 threshold while a phase runs: far more generation-1 collections than an
+# episode makes, so no full collection starts mid-phase.
+_NO_FULL_COLLECTION = 1_000_000
+
+
+def lower_thread_priority(increment: int = HELPER_NICE, native_id: int | None = None) -> bool:
+    """Raise the nice value of one thread (default: the calling thread) by ``increment``.
+
+    Returns False (and changes nothing) where the platform has no per-thread nice values.
+    """
+    if increment < 0:
+        raise ValueError(f"nice increment {increment}; expected >= 0 (only lowering priority)")
+    if not hasattr(os, "setpriority") or not os.path.isdir("/proc/self/task"):
+        return False
+    tid = threading.get_native_id() if native_id is None else native_id
+    try:
+        # PRIO_PROCESS with a thread id addresses that one thread on Linux.
+        now = os.getpriority(os.PRIO_PROCESS, tid)
+        os.setpriority(os.PRIO_PROCESS, tid, min(19, now + increment))
+    except OSError as e:  # the thread ended meanwhile: nothing to lower
+        logger.debug("could not renice thread %d: %s", tid, e)
+        return False
+    return True
+
+
+def lower_process_priority(pid: int, increment: int = HELPER_NICE) -> bool:
+    """Raise the nice value of a child process's main thread (threads it starts later
+    inherit it); returns False where that is not possible."""
+    if increment < 0:
+        raise ValueError(f"nice increment {increment}; expected >= 0 (only lowering priority)")
+    if not hasattr(os, "setpriority"):
+        return False
+    try:
+        now = os.getpriority(os.PRIO_PROCESS, pid)
+        os.setpriority(os.PRIO_PROCESS, pid, min(19, now + increment))
+    except OSError as e:
+        logger.debug("could not renice process %d: %s", pid, e)
+        return False
+    return True
+
+
+class EpisodeGC:
+    """Garbage collection scheduled around phases: full collections only between them.
+
+    ``begin()`` at the start of a phase collects, freezes the survivors (moved to a
+    permanent generation that collections no longer scan) and raises the generation-2
+    threshold; ``end()`` restores the thresholds and collects what the phase left. Per-tick
+    garbage is short-lived and is still freed by the young generations during the phase.
+    """
+
+    def __init__(self) -> None:
+        self._saved: tuple[int, int, int] | None = None
+
+    @property
+    def active(self) -> bool:
+        return self._saved is not None
+
+    def begin(self) -> None:
+        """Collect and freeze now, then hold full collections off (idempotent)."""
+        if self._saved is not None:
+            return
+        gc.collect()
+        gc.freeze()
+        self._saved = gc.get_threshold()
+        t0, t1, _ = self._saved
+        gc.set_threshold(t0, t1, _NO_FULL_COLLECTION)
+
+    def end(self) -> None:
+        """Restore the thresholds and collect the phase's leftovers (idempotent)."""
+        saved, self._saved = self._saved, None
+        if saved is None:
+            return
+        gc.set_threshold(*saved)
+        gc.unfreeze()
+        gc.collect()

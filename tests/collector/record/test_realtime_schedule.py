@@ -1,0 +1,167 @@
+"""The control loop stays on time: its schedule, helper priorities and garbage collection.
+
+A fake clock drives the loop, so the schedule figures are exact and independent of the
+machine's load.
+"""
+
+from __future__ import annotations
+
+import gc
+import os
+import threading
+
+import pytest
+
+from dexteleop.collector.record.frame_sink import FrameSink, PendingFrame
+from dexteleop.collector.record.record_loop import RecordLoop
+from dexteleop.datasets.dataset_schema import FORCE_KEYS, JOINT_KEYS
+from dexteleop.datasets.teleop_step import TeleopStep
+from dexteleop.realtime_priority import HELPER_NICE, EpisodeGC, lower_thread_priority
+
+FPS = 30
+P = 1.0 / FPS
+
+
+class _Clock:
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        return self.t
+
+    def sleep(self, dt: float) -> None:
+        self.t += dt
+
+
+class _Robot:
+    """Joints and forces only; each ``send_action`` takes the scripted time."""
+
+    def __init__(self, clock: _Clock, durations: dict[int, float], default: float) -> None:
+        self.clock, self.durations, self.default, self.n = clock, durations, default, 0
+        self.gc_thresholds: list[tuple[int, int, int]] = []
+        self.frozen: list[int] = []
+
+    def get_observation(self) -> dict[str, float]:
+        self.gc_thresholds.append(gc.get_threshold())
+        self.frozen.append(gc.get_freeze_count())
+        return dict.fromkeys(list(JOINT_KEYS) + list(FORCE_KEYS), 0.0)
+
+    def send_action(self, action: dict[str, float]) -> dict[str, float]:
+        self.clock.t += self.durations.get(self.n, self.default)
+        self.n += 1
+        return action
+
+
+class _Teleop:
+    def send_feedback(self, obs: dict[str, float]) -> None:
+        pass
+
+    def get_action(self) -> dict[str, float]:
+        return dict.fromkeys(JOINT_KEYS, 0.0)
+
+
+def _phase(durations: dict[int, float], ticks: int = 20, default: float = 0.4 * P, **kw):
+    clock = _Clock()
+    robot = _Robot(clock, durations, default)
+    loop = RecordLoop(
+        robot,
+        _Teleop(),
+        None,
+        fps=FPS,
+        num_episodes=1,
+        episode_time_s=ticks / FPS,
+        reset_time_s=0.0,
+        task="t",
+        clock=clock,
+        sleep=clock.sleep,
+        **kw,
+    )
+    return loop.run_phase(record=True, duration_s=ticks / FPS, episode=0), robot
+
+
+def test_jitter_shorter_than_a_period_is_absorbed() -> None:
+    # One tick 1.9 periods long: the next starts at once and the schedule catches up.
+    res, _ = _phase({5: 1.9 * P})
+    assert res.dropped == 0 and res.drop_events == []
+    assert res.duration_s == pytest.approx(20 * P)
+
+
+def test_a_long_stall_drops_slots_and_says_when() -> None:
+    # 3.5 periods: slots 6 and 7 are gone (the tick ends 2.5 periods after slot 6 began).
+    res, _ = _phase({5: 3.5 * P})
+    assert res.dropped == 2
+    (event,) = res.drop_events
+    assert event["tick"] == 5 and event["missed"] == 2
+    assert event["tick_ms"] == pytest.approx(1e3 * 3.5 * P, abs=0.01)
+    assert event["late_ms"] == pytest.approx(1e3 * 2.5 * P, abs=0.01)
+    assert set(event["stage_ms"]) == {"observe", "teleop", "act", "write", "view"}
+
+
+def test_no_full_collection_during_a_phase_and_thresholds_restored() -> None:
+    before = gc.get_threshold()
+    _, robot = _phase({})
+    assert all(t[2] > 1000 for t in robot.gc_thresholds)  # generation 2 held off every tick
+    assert all(t[:2] == before[:2] for t in robot.gc_thresholds)  # young ones keep running
+    # Survivors of set-up were frozen (never scanned again during the phase), then released.
+    assert gc.get_threshold() == before and gc.get_freeze_count() < min(robot.frozen)
+    _, robot = _phase({}, realtime=False)
+    assert all(t == before for t in robot.gc_thresholds)
+
+
+def test_episode_gc_freezes_and_collects_the_phase_leftovers() -> None:
+    egc = EpisodeGC()
+    gc.collect()
+    base = gc.get_freeze_count()
+    egc.begin()
+    try:
+        assert egc.active and gc.get_freeze_count() > base + 1000
+        found: list[bool] = []
+
+        class Cycle:
+            def __del__(self) -> None:
+                found.append(True)
+
+        c = Cycle()
+        c.self = c  # garbage only a collection frees
+        del c
+    finally:
+        egc.end()
+    assert found == [True]  # end() collected the phase's cyclic garbage
+    assert gc.get_freeze_count() <= base and not egc.active
+
+
+def _nice(tid: int) -> int:
+    return os.getpriority(os.PRIO_PROCESS, tid)
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="per-thread nice is Linux")
+def test_sink_thread_and_the_threads_it_starts_yield_to_the_control_thread() -> None:
+    seen: dict[str, int] = {}
+
+    class _Writer:
+        def add_frame(self, obs, step, task) -> None:
+            # The streaming encoder starts its threads from the first add_frame.
+            def enc() -> None:
+                seen["encoder"] = _nice(threading.get_native_id())
+
+            t = threading.Thread(target=enc)
+            t.start()
+            t.join()
+
+        def log_hardware(self, hw) -> None:
+            pass
+
+    main = _nice(threading.get_native_id())
+    sink = FrameSink(_Writer(), None, nice=HELPER_NICE)
+    sink.put(PendingFrame({}, TeleopStep.passthrough([0.0] * len(JOINT_KEYS)), {}, None, True, "t"))
+    sink.flush()
+    assert sink.native_id is not None
+    assert _nice(sink.native_id) == min(19, main + HELPER_NICE)
+    sink.close()
+    assert seen["encoder"] == min(19, main + HELPER_NICE)
+    assert _nice(threading.get_native_id()) == main  # the caller's own priority is kept
+
+
+def test_priority_is_only_ever_lowered() -> None:
+    with pytest.raises(ValueError, match="only lowering"):
+        lower_thread_priority(-1)
