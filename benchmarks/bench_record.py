@@ -125,6 +125,8 @@ def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any
         "dropped_ticks": ep.dropped,
         "episode_wall_s": round(ep.duration_s, 3),
         "tick_ms": _ms(ep.tick_times_s),
+        # The control thread's own CPU time per tick (tick_ms minus this: waiting).
+        "tick_cpu_ms": _ms(ep.tick_cpu_s),
         "control_stage_ms": {k: _ms(v) for k, v in ep.stage_s.items()},
         "sink_stage_ms": {k: _ms(v) for k, v in summary.sink_stage_s.items()},
         "saved_frames": summary.saved[0].length if summary.saved else 0,

@@ -56,9 +56,11 @@ class PhaseResult:
     dropped: int = 0
     peak_force: float = 0.0
     tick_times_s: list[float] = field(default_factory=list)
+    tick_cpu_s: list[float] = field(default_factory=list)  # the control thread's CPU per tick
     paused_ticks: int = 0
     faults: list[dict[str, Any]] = field(default_factory=list)
-    # Control-thread time per stage [s] (observe, teleop, act, hand_off; sync: write, view).
+    # Control-thread time per stage [s] (observe with request_images, teleop, act, hand_off;
+    # sync: write, view).
     stage_s: dict[str, list[float]] = field(default_factory=dict)
     # One record per drop: tick index, time into the phase [s], slots skipped, how late the
     # tick ended [ms] and its duration and stages [ms] (where the drops come from).
@@ -355,7 +357,9 @@ class RecordLoop:
         deadline = t_start
         while res.ticks < n_ticks and not self.control.end_phase:
             t0 = self.clock()
+            cpu0 = time.thread_time()
             step, obs = self.tick(record)
+            cpu = time.thread_time() - cpu0
             res.ticks += 1
             if self._fault is not None:
                 res.paused_ticks += 1
@@ -363,6 +367,7 @@ class RecordLoop:
                     res.faults.append({"tick": res.ticks - 1, "detail": self._fault})
             t1 = self.clock()
             res.tick_times_s.append(t1 - t0)
+            res.tick_cpu_s.append(cpu)
             for k, v in self._stage.items():
                 res.stage_s.setdefault(k, []).append(v)
             if record and not self._checked_rate and res.ticks == self.fps:
@@ -386,6 +391,9 @@ class RecordLoop:
                         "missed": missed,
                         "late_ms": round(1e3 * late, 2),
                         "tick_ms": round(1e3 * (t1 - t0), 2),
+                        # The control thread's own CPU time in the tick: far below tick_ms
+                        # means it waited (another thread or process had the core, the GIL).
+                        "cpu_ms": round(1e3 * cpu, 2),
                         "stage_ms": {k: round(1e3 * v, 2) for k, v in self._stage.items()},
                     }
                 )
@@ -436,8 +444,10 @@ class RecordLoop:
         t0 = c()
         sink = self._sink
         ticket = None
+        t_images = t0
         if sink is not None:
             obs = self.robot.get_state_observation()
+            t_images = c()
             view_images = self.viewer is not None and self._ticks_total % self._image_every == 0
             if (record and self.writer is not None) or view_images:
                 # Queued before the step: the images show the state this observation reads.
@@ -479,6 +489,9 @@ class RecordLoop:
         self._ticks_total += 1
         stage = {"observe": t1 - t0, "teleop": t2 - t1, "act": t3 - t2}
         if sink is not None:
+            # Queuing the render (within observe): long only when every render slot is
+            # still waiting for the worker.
+            stage["request_images"] = t1 - t_images
             # The sink adds images to its own copy; the caller keeps reading floats only. It
             # also writes the hardware records, so that one thread writes the episode MCAP.
             sink.put(

@@ -95,6 +95,8 @@ def test_a_long_stall_drops_slots_and_says_when() -> None:
     assert event["tick_ms"] == pytest.approx(1e3 * 3.5 * P, abs=0.01)
     assert event["late_ms"] == pytest.approx(1e3 * 2.5 * P, abs=0.01)
     assert set(event["stage_ms"]) == {"observe", "teleop", "act", "write", "view"}
+    assert 0.0 <= event["cpu_ms"] < event["tick_ms"]  # the fake clock's time is not CPU
+    assert len(res.tick_cpu_s) == res.ticks
 
 
 def test_no_full_collection_during_a_phase_and_thresholds_restored() -> None:
