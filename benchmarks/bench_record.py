@@ -9,9 +9,9 @@ Reports per run: loop rate, dropped ticks (late ticks + encoder drops), tick p50
 control thread's stages (observe, teleop, act, hand-off) and the frame sink's (image wait,
 dataset/MCAP write, viewer log, worker render time), ``.rrd`` size, and the machine's
 load average before and after (the machine may be shared: read the figures with it).
-Each drop is listed (tick, time into the episode, how late, the tick's stages), with every
-garbage collection over 5 ms (time since the session started), to show where drops come
-from.
+Each drop is listed (tick, time into the episode, how late, the tick's stages and its
+control-thread CPU time), with every garbage collection over 5 ms (time into the episode),
+to show where drops come from.
 
 Usage::
 
@@ -162,8 +162,15 @@ def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any
             }
             for g in (0, 1, 2)
         },
+        # Time into the episode (as the drop events' t_s); outside [0, episode_wall_s]: the
+        # loop's own collections before and after the episode.
         "gc_over_5ms": [
-            {"gen": e["gen"], "t_s": round(e["t_s"] - t0, 2), "ms": round(e["ms"], 1)}
+            {
+                "gen": e["gen"],
+                "t_s": round(e["t_s"] - ep.started_at_s, 3),
+                "ms": round(e["ms"], 1),
+                "in_episode": 0.0 <= e["t_s"] - ep.started_at_s <= ep.duration_s,
+            }
             for e in gc_events
             if e["ms"] > 5.0
         ],

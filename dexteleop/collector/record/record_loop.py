@@ -52,6 +52,7 @@ class PhaseResult:
     """One episode or reset period."""
 
     ticks: int = 0
+    started_at_s: float = 0.0  # the loop clock at the phase's first tick [s]
     duration_s: float = 0.0
     dropped: int = 0
     peak_force: float = 0.0
@@ -354,6 +355,7 @@ class RecordLoop:
         """The phase's ticks on a fixed schedule (see the module docstring for drops)."""
         warned: set[str] = set()
         t_start = self.clock()
+        res.started_at_s = t_start
         deadline = t_start
         while res.ticks < n_ticks and not self.control.end_phase:
             t0 = self.clock()
