@@ -83,8 +83,9 @@ class DexTeleopRecordConfig:
         async_cameras: render the simulated cameras in a worker process off the control path
             (false: render inside the control tick, as stock ``lerobot-record`` does).
         realtime: keep the control tick on time: the render worker, frame sink and
-            encoder threads run at a lower priority (nice +5) than the control thread, and
-            full garbage collections wait for the end of each episode.
+            encoder threads run at a lower priority (nice +5) than the control thread, the
+            GIL switch interval is 1 ms, and full garbage collections wait for the end of
+            each episode.
         verbose: print the video encoder's own statistics (libx264 prints ~25 lines per
             stream and episode); otherwise FFmpeg logs only errors.
         keyboard: read keys (right/n next, left/r re-record, esc/q stop) when a TTY exists.

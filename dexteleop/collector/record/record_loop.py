@@ -42,7 +42,7 @@ from dexteleop.datasets.dataset_schema import FORCE_KEYS, JOINT_KEYS
 from dexteleop.datasets.episode_writer import EpisodeWriter, SavedEpisode
 from dexteleop.datasets.teleop_step import TeleopStep
 from dexteleop.errors import RecordingError
-from dexteleop.realtime_priority import HELPER_NICE, EpisodeGC
+from dexteleop.realtime_priority import HELPER_NICE, RealtimePhase
 
 logger = logging.getLogger(__name__)
 
@@ -107,9 +107,10 @@ class RecordLoop:
             is set aside: not in the dataset, its MCAP in ``raw/interrupted/``).
         async_images: render cameras off the control path when the robot can
             (``request_images``); False renders them inside ``get_observation``.
-        realtime: keep the control thread on time: the frame sink (and the encoder
-            threads it starts) run at a lower priority, and full garbage collections wait
-            for the end of a phase (:mod:`dexteleop.realtime_priority`).
+        realtime: keep the control thread on time: the render worker and the frame sink
+            (and the encoder threads it starts) run at a lower priority, the GIL switch
+            interval is 1 ms, and full garbage collections wait for the end of a phase
+            (:mod:`dexteleop.realtime_priority`).
     """
 
     def __init__(
@@ -157,7 +158,7 @@ class RecordLoop:
         self._checked_rate = False
         self._stage: dict[str, float] = {}
         self.realtime = realtime
-        self._gc = EpisodeGC()
+        self._rt_phase = RealtimePhase()
 
     # ------------------------------------------------------------- pipeline
     def start(self) -> None:
@@ -336,11 +337,11 @@ class RecordLoop:
         n_ticks = round(duration_s * self.fps)
         self.start()
         if self.realtime:
-            self._gc.begin()
+            self._rt_phase.begin()
         try:
             self._run_ticks(res, status, record, n_ticks, quality)
         finally:
-            self._gc.end()
+            self._rt_phase.end()
         if self._sink is not None:
             self._sink.flush()  # every frame of the phase is in the writer before a save
         if record and self.writer is not None:

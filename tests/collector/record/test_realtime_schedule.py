@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import gc
 import os
+import sys
 import threading
 
 import pytest
@@ -16,7 +17,12 @@ from dexteleop.collector.record.frame_sink import FrameSink, PendingFrame
 from dexteleop.collector.record.record_loop import RecordLoop
 from dexteleop.datasets.dataset_schema import FORCE_KEYS, JOINT_KEYS
 from dexteleop.datasets.teleop_step import TeleopStep
-from dexteleop.realtime_priority import HELPER_NICE, EpisodeGC, lower_thread_priority
+from dexteleop.realtime_priority import (
+    HELPER_NICE,
+    SWITCH_INTERVAL_S,
+    RealtimePhase,
+    lower_thread_priority,
+)
 
 FPS = 30
 P = 1.0 / FPS
@@ -40,9 +46,11 @@ class _Robot:
         self.clock, self.durations, self.default, self.n = clock, durations, default, 0
         self.gc_thresholds: list[tuple[int, int, int]] = []
         self.frozen: list[int] = []
+        self.switch: list[float] = []
 
     def get_observation(self) -> dict[str, float]:
         self.gc_thresholds.append(gc.get_threshold())
+        self.switch.append(sys.getswitchinterval())
         self.frozen.append(gc.get_freeze_count())
         return dict.fromkeys(list(JOINT_KEYS) + list(FORCE_KEYS), 0.0)
 
@@ -101,17 +109,21 @@ def test_a_long_stall_drops_slots_and_says_when() -> None:
 
 def test_no_full_collection_during_a_phase_and_thresholds_restored() -> None:
     before = gc.get_threshold()
+    interval = sys.getswitchinterval()
     _, robot = _phase({})
+    assert robot.switch and all(s == SWITCH_INTERVAL_S < interval for s in robot.switch)
+    assert sys.getswitchinterval() == interval
     assert all(t[2] > 1000 for t in robot.gc_thresholds)  # generation 2 held off every tick
     assert all(t[:2] == before[:2] for t in robot.gc_thresholds)  # young ones keep running
     # Survivors of set-up were frozen (never scanned again during the phase), then released.
     assert gc.get_threshold() == before and gc.get_freeze_count() < min(robot.frozen)
     _, robot = _phase({}, realtime=False)
     assert all(t == before for t in robot.gc_thresholds)
+    assert all(s == interval for s in robot.switch)
 
 
-def test_episode_gc_freezes_and_collects_the_phase_leftovers() -> None:
-    egc = EpisodeGC()
+def test_realtime_phase_freezes_and_collects_the_phase_leftovers() -> None:
+    egc = RealtimePhase()
     gc.collect()
     base = gc.get_freeze_count()
     egc.begin()
