@@ -16,7 +16,7 @@ to show where drops come from.
 Usage::
 
     python benchmarks/bench_record.py [--seconds 60] [--viewer none rrd display] [--sync]
-        [--no_realtime]
+        [--no_realtime] [--helper_nice 5]
 
 JSON goes to ``benchmarks/results/record.json`` (``--output``).
 """
@@ -92,6 +92,7 @@ def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any
         status_line=False,
         async_cameras=not args.sync,
         realtime=not args.no_realtime,
+        helper_nice=args.helper_nice,
     )
     gc_events: list[dict[str, float]] = []
     gc_t0: dict[str, float] = {}
@@ -195,6 +196,12 @@ def main() -> None:
     )
     ap.add_argument("--sync", action="store_true", help="render inside the tick (old design)")
     ap.add_argument(
+        "--helper_nice",
+        type=int,
+        default=5,
+        help="nice increment of the render worker, frame sink and encoders (0: none)",
+    )
+    ap.add_argument(
         "--no_realtime",
         action="store_true",
         help="helpers at the control thread's priority, full GC collections mid-episode "
@@ -221,7 +228,7 @@ def main() -> None:
             child += ["--seconds", str(args.seconds), "--width", str(args.width)]
             child += ["--height", str(args.height), "--cameras", str(args.cameras)]
             child += ["--fps", str(args.fps), "--task", args.task] + (["--sync"] * args.sync)
-            child += ["--no_realtime"] * args.no_realtime
+            child += ["--no_realtime"] * args.no_realtime + ["--helper_nice", str(args.helper_nice)]
             subprocess.run(child, check=True)
             runs.append(json.loads(Path(tmp.name).read_text()))
     out = {
@@ -234,6 +241,7 @@ def main() -> None:
         "task": args.task,
         "cameras_rendered": "inside the tick" if args.sync else "render worker process",
         "realtime": not args.no_realtime,
+        "helper_nice": 0 if args.no_realtime else args.helper_nice,
         "runs": runs,
         "machine": {
             "cpu_count": os.cpu_count(),

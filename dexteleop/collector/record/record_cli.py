@@ -216,6 +216,7 @@ def _record(
             save_untracked=cfg.save_untracked_episodes,
             async_images=cfg.async_cameras,
             realtime=cfg.realtime,
+            helper_nice=cfg.helper_nice,
         )
 
         def announce(saved: SavedEpisode) -> None:

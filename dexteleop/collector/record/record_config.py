@@ -86,6 +86,8 @@ class DexTeleopRecordConfig:
             encoder threads run at a lower priority (nice +5) than the control thread, the
             GIL switch interval is 1 ms, and full garbage collections wait for the end of
             each episode.
+        helper_nice: with ``realtime``, the nice increment of the render worker, frame sink
+            and encoders (0: the control thread's priority).
         verbose: print the video encoder's own statistics (libx264 prints ~25 lines per
             stream and episode); otherwise FFmpeg logs only errors.
         keyboard: read keys (right/n next, left/r re-record, esc/q stop) when a TTY exists.
@@ -106,12 +108,17 @@ class DexTeleopRecordConfig:
     display_jpeg_quality: int = 80
     async_cameras: bool = True
     realtime: bool = True
+    helper_nice: int = 5
     verbose: bool = False
     keyboard: bool = True
     status_line: bool = True
     save_untracked_episodes: bool = False
 
     def __post_init__(self) -> None:
+        if not 0 <= self.helper_nice <= 19:
+            raise ConfigError(
+                f"helper_nice={self.helper_nice}; expected a nice increment in [0, 19]"
+            )
         d = self.dataset
         if not 1 <= d.fps <= 1000:
             raise ConfigError(f"dataset.fps={d.fps}; expected an integer rate in [1, 1000] Hz")

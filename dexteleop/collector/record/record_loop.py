@@ -111,6 +111,7 @@ class RecordLoop:
             (and the encoder threads it starts) run at a lower priority, the GIL switch
             interval is 1 ms, and full garbage collections wait for the end of a phase
             (:mod:`dexteleop.realtime_priority`).
+        helper_nice: the helpers' nice increment with ``realtime`` (0: same priority).
     """
 
     def __init__(
@@ -132,6 +133,7 @@ class RecordLoop:
         save_untracked: bool = False,
         async_images: bool = True,
         realtime: bool = True,
+        helper_nice: int = HELPER_NICE,
     ) -> None:
         self.robot = robot
         self.teleop = teleop
@@ -158,6 +160,9 @@ class RecordLoop:
         self._checked_rate = False
         self._stage: dict[str, float] = {}
         self.realtime = realtime
+        if helper_nice < 0:
+            raise RecordingError(f"helper_nice is {helper_nice}; expected >= 0")
+        self.helper_nice = helper_nice if realtime else 0
         self._rt_phase = RealtimePhase()
 
     # ------------------------------------------------------------- pipeline
@@ -166,8 +171,8 @@ class RecordLoop:
         hold the rate: render time per frame against the period, and the load average."""
         if self._sink is not None or not self.async_images:
             return
-        render_s = float(self.robot.start_image_worker(nice=HELPER_NICE if self.realtime else 0))
-        self._sink = FrameSink(self.writer, self.viewer, nice=HELPER_NICE if self.realtime else 0)
+        render_s = float(self.robot.start_image_worker(nice=self.helper_nice))
+        self._sink = FrameSink(self.writer, self.viewer, nice=self.helper_nice)
         n_cams = len(getattr(self.robot, "cameras", {}))
         logger.info(
             "cameras render off the control path: %.1f ms per frame (%d cameras) for a "

@@ -179,3 +179,15 @@ def test_sink_thread_and_the_threads_it_starts_yield_to_the_control_thread() -> 
 def test_priority_is_only_ever_lowered() -> None:
     with pytest.raises(ValueError, match="only lowering"):
         lower_thread_priority(-1)
+
+
+def test_helper_nice_out_of_range_is_refused(tmp_path) -> None:
+    from dexteleop.collector.record.record_config import (
+        DexTeleopRecordConfig,
+        RecordDatasetConfig,
+    )
+    from dexteleop.errors import ConfigError
+
+    ds = RecordDatasetConfig(repo_id="local/x", root=tmp_path / "ds", single_task="t")
+    with pytest.raises(ConfigError, match="helper_nice=-1"):
+        DexTeleopRecordConfig(dataset=ds, helper_nice=-1)
