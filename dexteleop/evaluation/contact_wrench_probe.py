@@ -28,11 +28,19 @@ class ContactWrenches(NamedTuple):
         torque: object name -> (3,) net hand torque about its centre of mass, world [N m].
         pad_normal: (10, 3) unit normal into each fingertip pad at its strongest contact,
             world; zero where the pad touches nothing.
+        part_force: object name -> (3,) summed contact normal force of the hands on the
+            object through [fingertip pads, other phalanges, palms] [N].
     """
 
     force: Mapping[str, NDArray[np.float64]]
     torque: Mapping[str, NDArray[np.float64]]
     pad_normal: NDArray[np.float64]
+    part_force: Mapping[str, NDArray[np.float64]]
+
+
+# Indices of ContactWrenches.part_force.
+PART_PAD, PART_PHALANX, PART_PALM = 0, 1, 2
+PART_NAMES = ("pad", "phalanx", "palm")
 
 
 def _hand_bodies(model: mujoco.MjModel) -> set[int]:
@@ -64,13 +72,18 @@ class ContactWrenchProbe:
         hands = _hand_bodies(model)
         self._geom_object: dict[int, str] = {}
         self._hand_geom = np.zeros(model.ngeom, bool)
+        self._part = np.full(model.ngeom, PART_PHALANX)
+        palms = {model.body(f"{s}_{PALM_BODY}").id for s in SIDES}
         for gid in range(model.ngeom):
             bid = int(model.geom_bodyid[gid])
             if bid in body_to_object:
                 self._geom_object[gid] = body_to_object[bid]
             elif bid in hands:
                 self._hand_geom[gid] = True
+                if bid in palms:
+                    self._part[gid] = PART_PALM
         self._pad_index = {model.geom(g).id: i for i, g in enumerate(TACTILE_PAD_GEOMS)}
+        self._part[list(self._pad_index)] = PART_PAD
         self._wrench = np.zeros(6)
         assert len(FINGERTIPS) == len(TACTILE_PAD_GEOMS)
 
@@ -79,6 +92,7 @@ class ContactWrenchProbe:
         m = self._model
         force = {n: np.zeros(3) for n in self._object_body}
         torque = {n: np.zeros(3) for n in self._object_body}
+        parts = {n: np.zeros(3) for n in self._object_body}
         normal = np.zeros((len(FINGERTIPS), 3))
         best = np.zeros(len(FINGERTIPS))
         w = self._wrench
@@ -102,6 +116,7 @@ class ContactWrenchProbe:
             if hand_obj:
                 obj, f_obj = (obj2, f_on_2) if obj2 is not None else (obj1, -f_on_2)
                 assert obj is not None
+                parts[obj][self._part[g1 if obj2 is not None else g2]] += w[0]
                 force[obj] += f_obj
                 com = data.xipos[self._object_body[obj]]
                 torque[obj] += np.cross(con.pos - com, f_obj)
@@ -109,4 +124,4 @@ class ContactWrenchProbe:
                 if pad is not None and w[0] > best[pad]:
                     best[pad] = w[0]
                     normal[pad] = sign * frame[0]
-        return ContactWrenches(force, torque, normal)
+        return ContactWrenches(force, torque, normal, parts)

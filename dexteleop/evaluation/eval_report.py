@@ -51,6 +51,7 @@ MECHANISM_COLUMNS: tuple[tuple[str, str], ...] = (
     ("peak_force", "peak fingertip force [N]"),
     ("thumb_force_peak", "peak thumb force [N]"),
     ("held_s", "held [s]"),
+    ("unsensed_force_share", "grip force on unsensed links [share]"),
     ("max_dq_hand", "max abs dq, hand [rad]"),
 )
 

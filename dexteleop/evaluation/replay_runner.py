@@ -154,6 +154,7 @@ class ReplayRunner:
         free = np.zeros((T, K), dtype=bool)
         hand_force = np.zeros((T, K, 3))
         hand_torque = np.zeros((T, K, 3))
+        part_force = np.zeros((T, K, 3))
         in_palm = np.full((T, K, 3), np.nan)
         f, p = robot.read_tactile()
         for k in range(T):
@@ -183,6 +184,7 @@ class ReplayRunner:
                 free[k, j] = not obj.touching
                 hand_force[k, j] = gt.force[name]
                 hand_torque[k, j] = gt.torque[name]
+                part_force[k, j] = gt.part_force[name]
         ticks = TrialTicks(
             1.0 / fps,
             forces,
@@ -195,6 +197,7 @@ class ReplayRunner:
             in_palm,
             np.array([physics.mass[n] for n in objects]),
             np.array(sim.model.opt.gravity),
+            part_force,
         )
         thumbs = [FINGERTIPS.index(t) for t in task_thumbs(spec.task)]
         result = detector.result()

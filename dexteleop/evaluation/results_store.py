@@ -42,6 +42,7 @@ COLUMNS: tuple[str, ...] = (
     "held_s",
     "slip_mm",
     "slip_drift_mm",
+    "unsensed_force_share",
     "max_dq_arm",
     "max_dq_hand",
     "ticks",

@@ -11,6 +11,9 @@ Definitions (units in the names):
   (free hold), ``|F_hand + m g|`` [N] and ``|tau_hand|`` about its centre of mass [N m]
   from the simulator's contact forces: what is left over to accelerate the object.
   Averaged over free-hold ticks (NaN when the object was never held free).
+- unsensed share: of the hands' contact normal force on held objects, the share that
+  goes through the phalanges and palms, which carry no tactile sensor (a caging grasp
+  that the residual cannot see); NaN when nothing was held.
 - slip: path length of the object's centre in the holding palm's frame over consecutive
   held ticks [mm] (a rigid grasp has none), and drift: the largest distance from where
   it sat at the start of a hold [mm].
@@ -50,6 +53,8 @@ class TrialTicks(NamedTuple):
         obj_in_palm: (T, K, 3) object centre in the holding palm's frame [m] (NaN if not held).
         masses: (K,) object masses [kg].
         gravity: (3,) [m/s^2].
+        part_force: (T, K, 3) hand contact normal force on each object through
+            [fingertip pads, other phalanges, palms] [N].
     """
 
     dt: float
@@ -63,6 +68,7 @@ class TrialTicks(NamedTuple):
     obj_in_palm: NDArray[np.float64]
     masses: NDArray[np.float64]
     gravity: NDArray[np.float64]
+    part_force: NDArray[np.float64]
 
 
 def _stats(x: NDArray[np.float64]) -> tuple[int, float, float]:
@@ -112,6 +118,9 @@ def trial_metrics(
     weight = ticks.masses[None, :, None] * ticks.gravity[None, None, :]
     f_imb = np.linalg.norm(ticks.hand_force + weight, axis=2)[free_hold]
     t_imb = np.linalg.norm(ticks.hand_torque, axis=2)[free_hold]
+    parts = ticks.part_force[held]  # (n, 3) over held (tick, object) pairs
+    part_total = float(parts.sum())
+    unsensed = float(parts[:, 1:].sum() / part_total) if part_total > 0 else float("nan")
     same_hold = held[1:] & (ticks.hold[1:] == ticks.hold[:-1])
     steps = np.linalg.norm(np.diff(ticks.obj_in_palm, axis=0), axis=2)
     slip = float(np.nansum(np.where(same_hold, steps, 0.0)))
@@ -136,6 +145,7 @@ def trial_metrics(
         "net_torque_imbalance": float(t_imb.mean()) if t_imb.size else nan,
         "free_hold_s": float(free_hold.any(axis=1).sum() * ticks.dt),
         "held_s": float(held.any(axis=1).sum() * ticks.dt),
+        "unsensed_force_share": unsensed,
         "slip_mm": slip * 1e3,
         "slip_drift_mm": drift * 1e3,
         "max_dq_arm": float(np.abs(ticks.dq[:, arm_idx]).max()) if ticks.dq.size else 0.0,

@@ -30,6 +30,7 @@ def _ticks(T: int = 4, K: int = 1) -> TrialTicks:
         obj_in_palm=np.full((T, K, 3), np.nan),
         masses=np.full(K, 0.1),
         gravity=G,
+        part_force=np.zeros((T, K, 3)),
     )
 
 
@@ -114,3 +115,14 @@ def test_a_hand_over_is_not_slip() -> None:
     m = trial_metrics(t, [RIGHT_THUMB], WINDOW)
     assert m["slip_mm"] == pytest.approx(1.0)
     assert m["slip_drift_mm"] == pytest.approx(1.0)
+
+
+def test_unsensed_share_counts_phalanx_and_palm_force_on_held_ticks_only() -> None:
+    t = _ticks()
+    t.hold[1:3, 0] = 1
+    t.part_force[1, 0] = [6.0, 3.0, 1.0]  # pads, phalanges, palm [N]
+    t.part_force[2, 0] = [10.0, 0.0, 0.0]
+    t.part_force[3, 0] = [0.0, 50.0, 0.0]  # not held: ignored
+    m = trial_metrics(t, [RIGHT_THUMB], WINDOW)
+    assert m["unsensed_force_share"] == pytest.approx(4.0 / 20.0)
+    assert np.isnan(trial_metrics(_ticks(), [RIGHT_THUMB], WINDOW)["unsensed_force_share"])

@@ -27,9 +27,12 @@ class OperatorImperfections:
             full grasp). Calibrated with the residual off (method ``none``) against the
             paper's only measurement of how hard people squeeze without feedback, the
             no-residual thumb force on Ball Assembly (31.6 +- 10.5 N):
-            ``benchmarks/calibrate_operator.py`` on operator seeds 100-104 gave 11.7 N at
-            the old 0.15, 20.7 N at 1.0, 28.7 N at 1.25 and 33.7 +- 17.0 N at 1.5, the
-            closest; frozen at 1.5 before any method was evaluated.
+            ``benchmarks/calibrate_operator.py`` (the evaluation's robot, force hold
+            lifted; operator seeds 100-104; the fingertip-grasp ball script) gave 3.4 N
+            at 0.1, 6.8 at 0.25, 12.2 at 0.5, 13.3 at 1.0, 20.7 at 1.5, 25.5 at 2.5 and
+            34.5 +- 21.8 N at 4.0, the closest; frozen at 4.0 before any method was
+            evaluated. The closure saturates at a fist (1), so above ~0.5 a larger value
+            only closes the hand sooner: the squeeze snaps shut halfway into the close.
     """
 
     fingertip_noise_m: float = 0.01
@@ -40,7 +43,7 @@ class OperatorImperfections:
     drop_probability: float = 0.02
     drop_mean_frames: float = 3.0
     latency_s: float = 0.045
-    over_closure: float = 1.5
+    over_closure: float = 4.0
 
     def __post_init__(self) -> None:
         for name in (

@@ -25,11 +25,37 @@ from dexteleop.errors import ConfigError
 from dexteleop.robots.models.sharpa_wave_constants import Side
 from dexteleop.spatial import matrix_to_quat, quat_to_matrix
 
-# Ball grasp: wrist pitch [rad], how much lower the hand goes than the robot's tip-frame
+# Ball grasp: wrist pitch [rad], how much lower the hand goes than the robot's pad
 # midpoint on the ball centre [m], and the closure added past first contact [closure units].
+# A fingertip (precision) grasp, as the paper's residual assumes (it senses and corrects the
+# fingertip pads only): the robot's pads meet the ball at its equator. The former
+# hand-model plan lowered the hand 2.5 cm so that the fingers wrapped past the equator; the
+# over-closing operator then caged the ball in phalanges and palm, which no pad senses
+# (about half of the grip force, none method), and the planned grasp centre missed the
+# robot's pads by 2-4 cm, so the ball was carried off-centre and placed beside the socket.
 _BALL_GRASP_PITCH = 0.5
-_SEAT_DEPTH = 0.025
+_SEAT_DEPTH = 0.0
 _SQUEEZE = 0.0
+# Release over the socket: the fingers extend (pre-shape 0.5, closure 0: ~3 cm clear of the
+# ball) while the thumb, which cannot open wider than its grasp pose in this hand shape,
+# is drawn off the ball by moving the wrist _RELEASE_DRAW [m] horizontally from the fingers
+# towards the thumb's side; then the operator waits _RELEASE_WAIT [s] before lifting. Opening
+# to the flat hand instead swings the thumb into the ball and jams it against the
+# phalanges, and lifting at once carried the ball, stuck to the thumb pad, out again.
+_RELEASE_SHAPE = GraspParams(0.5, 0.0, 0.0, 1.0)
+_RELEASE_DRAW = 0.018
+_RELEASE_WAIT = 0.6
+# Where the operator aims the hand over the socket, relative to the plan, world [m]: the
+# robot carries the ball off its planned grasp centre (the thumb, the strongest pad, pushes
+# it towards the fingers while closing, and the arm sags under way), about 5 cm towards -x
+# and 3.6 cm towards +y at the place keyframe (operator seed 100 at the calibrated
+# over-closure, nominal physics, the same with force_tracking and dexteleop), more than the
+# socket's 2.4 cm radius. An operator who watches the ball (not the wrist) aims the ball at
+# the socket; this constant is that practised correction, measured on a development seed
+# and frozen.
+_PLACE_CORRECTION = (0.05, -0.036, 0.0)
+# Height of the retreat over the socket [m], so the fingers clear the placed ball.
+_RETREAT_HEIGHT = 0.15
 OPEN = GraspParams(0.0, 0.0, 0.0)
 # Stir in Cup. Left hand: wrist pitch [rad] (fingers tipped a little down so the forearm
 # clears the table), pre-shape [0-1], closure added past the robot pads' first touch of the
@@ -71,7 +97,9 @@ _CUP_GRIP_SHIFT = (0.0, 0.0, 0.0)
 # this script's cup grasp is not yet one a competent operator would make, and under 0.8 it
 # loses the cup with every method (seed 0, ``dexteleop``: stage 1 fails, the cup drops),
 # so the previous 0.15 closure units are kept until the grasp is fixed.
-STIR_OVER_CLOSURE_SCALE = 0.15 / 1.5
+# (Kept at 0.15 closure units absolute when Ball Assembly's calibrated default moved
+# from 1.5 to 4.0.)
+STIR_OVER_CLOSURE_SCALE = 0.15 / 4.0
 
 
 def rest_position(side: Side) -> tuple[float, float, float]:
@@ -104,6 +132,34 @@ def sphere_grasp(
     raise ConfigError(f"a ball of radius {radius!r} m is too small for a fingertip grasp")
 
 
+def robot_sphere_grasp(
+    preview: RobotHandPreview, radius: float, shape: GraspParams, steps: int = 12
+) -> tuple[float, NDArray[np.float64]]:
+    """Closure at which the *robot* thumb pad and the index/middle pad midpoint are a ball
+    of ``radius`` m apart (pad capsules' radius on each side), and their midpoint (the ball
+    centre) in the wrist frame, m.
+
+    Uses the pads the retargeter produces (:class:`RobotHandPreview`); their separation
+    shrinks with the closure, so the closure is found by bisection (``steps`` halvings).
+    """
+
+    def gap(c: float) -> tuple[float, NDArray[np.float64]]:
+        P = preview.pads(shape.with_closure(c))
+        fingers = 0.5 * (P[1] + P[2])
+        return float(np.linalg.norm(fingers - P[0])), 0.5 * (P[0] + fingers)
+
+    target = 2.0 * (radius + PAD_RADIUS)
+    if gap(0.0)[0] < target:
+        raise ConfigError(f"a ball of radius {radius!r} m does not fit the open robot hand")
+    if gap(1.0)[0] > target:
+        raise ConfigError(f"a ball of radius {radius!r} m is too small for a fingertip grasp")
+    lo, hi = 0.0, 1.0
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if gap(mid)[0] > target else (lo, mid)
+    return hi, gap(hi)[1]
+
+
 def _kf(t: float, pos, quat, grasp: GraspParams, label: str) -> HandKeyframe:
     return HandKeyframe(
         t, tuple(float(x) for x in pos), tuple(float(x) for x in quat), grasp, label
@@ -132,9 +188,11 @@ def ball_assembly_script(
     Phases: reach, pre-shape, close, lift, transport, place, release (then retreat).
     The hand approaches from above, palm down with the fingers tipped down, its
     fingertip-sphere grasp opened around the ball, and closes thumb against fingers.
-    The wrist is planned so that the *robot* hand's grasp centre lands on the ball, and
-    the closure is the one at which the robot's fingertips touch it (plus a small
-    squeeze; the operator's over-closure adds more).
+    The wrist is planned so that the *robot* hand's pads (:class:`RobotHandPreview`, as an
+    operator watching the robot learns) meet the ball at its equator, a fingertip grasp,
+    and the closure is the one at which they touch it (the operator's over-closure adds
+    more). At the socket the fingers extend, the thumb is drawn off the ball, and the hand
+    waits before it retreats.
 
     Args:
         ball_position: ball centre at start, m.
@@ -155,13 +213,20 @@ def ball_assembly_script(
     # Plan the robot's hand, not the operator's: the retargeter reproduces the human
     # hand's wrist-to-tip vectors scaled by the robot / operator size ratio, so the
     # robot hand is the hand model at that scale, rooted at the same wrist pose.
-    robot = HumanHandModel(robot_hand_scale)
-    contact, centre = sphere_grasp(robot, side, ball_radius)
-    grasp = GraspParams(1.0, contact + _SQUEEZE, 0.0, 1.0)
     pre = GraspParams(1.0, 0.0, 0.0, 1.0)  # open aperture: ~1 cm clearance per side
+    preview = RobotHandPreview(side, robot_hand_scale=robot_hand_scale)
+    contact, centre = robot_sphere_grasp(preview, ball_radius, pre)
+    grasp = GraspParams(1.0, contact + _SQUEEZE, 0.0, 1.0)
     # Fingers tipped down so the forearm clears the table with the ball under the fingers.
     q = wrist_orientation(pitch=_BALL_GRASP_PITCH)
     R = quat_to_matrix(q)
+    pads = preview.pads(grasp)
+    # Away from the thumb's side: the thumb pad leaves the ball, the extended fingers
+    # (~3 cm clear) come no nearer than ~1 cm.
+    draw = R @ (pads[0] - 0.5 * (pads[1] + pads[2]))
+    draw[2] = 0.0
+    draw *= _RELEASE_DRAW / np.linalg.norm(draw)
+    wide = _RELEASE_SHAPE
 
     def at(c: NDArray, g: GraspParams) -> tuple[float, float, float]:
         """Wrist position putting the robot grasp centre at ``c`` (world, m), the hand
@@ -172,7 +237,9 @@ def ball_assembly_script(
 
     up = np.array([0.0, 0.0, lift_height])
     lift = ball + up
-    over_holder = holder + np.array([0.0, 0.0, max(lift[2] - holder[2], 0.05)])
+    aim = holder + np.asarray(_PLACE_CORRECTION)
+    over_holder = aim + np.array([0.0, 0.0, max(lift[2] - holder[2], 0.05)])
+    retreat = aim + np.array([0.0, 0.0, _RETREAT_HEIGHT])
     d = 1.0 / speed
     rest_q = wrist_orientation(pitch=0.3)
     steps = [
@@ -185,10 +252,11 @@ def ball_assembly_script(
         (5.1, at(ball, grasp), q, grasp, "hold"),
         (6.1, at(lift, grasp), q, grasp, "lift"),
         (7.8, at(over_holder, grasp), q, grasp, "transport"),
-        (8.8, at(holder, grasp), q, grasp, "place"),
-        (9.5, at(holder, pre), q, pre, "release"),
-        (10.4, at(holder + up, pre), q, pre, "retreat"),
-        (11.8, rest_position(side), rest_q, OPEN, "rest"),
+        (8.8, at(aim, grasp), q, grasp, "place"),
+        (9.5, at(aim + draw, wide), q, wide, "release"),
+        (9.5 + _RELEASE_WAIT, at(aim + draw, wide), q, wide, "wait"),
+        (10.4 + _RELEASE_WAIT, at(retreat + draw, wide), q, wide, "retreat"),
+        (11.8 + _RELEASE_WAIT, rest_position(side), rest_q, OPEN, "rest"),
     ]
     kfs = [_kf(t * d, p, qq, g, lab) for t, p, qq, g, lab in steps]
     other: Side = "left" if side == "right" else "right"

@@ -16,6 +16,7 @@ from dexteleop.collector.tracking.scripted import (
     ball_assembly_script,
     stir_in_cup_script,
 )
+from dexteleop.collector.tracking.scripted import task_scripts
 from dexteleop.errors import ConfigError
 from dexteleop.spatial import quat_to_matrix
 
@@ -141,12 +142,12 @@ def test_ball_script_phases_in_world_frame():
         for f in ScriptedOperator(s, OperatorImperfections.none()).frames()
     }
     centre = lambda t: _robot_grasp(frames[round(t * 30)].right)[0]  # noqa: E731
-    # The robot hand's grasp centre is on the ball when holding (the hand is lowered a
-    # little so the fingers wrap past the equator), then lifted and placed.
+    # The robot hand's grasp centre is on the ball when holding, then lifted and placed.
     np.testing.assert_allclose(centre(5.0)[:2], BALL[:2], atol=0.01)
     assert centre(5.0)[2] == pytest.approx(BALL[2], abs=0.03)
     assert centre(6.1)[2] > centre(5.0)[2] + 0.08
-    np.testing.assert_allclose(centre(8.8)[:2], HOLDER[:2], atol=0.01)
+    aim = HOLDER + np.asarray(task_scripts._PLACE_CORRECTION)  # the practised correction
+    np.testing.assert_allclose(centre(8.8)[:2], aim[:2], atol=0.01)
     # Head near 1.6 m in the headset frame; left hand idles but is tracked.
     f = next(iter(ScriptedOperator(s, OperatorImperfections.none()).frames(0.1)))
     assert f.frame_id == "xr" and abs(f.head.position[1] - 1.6) < 0.03 and f.left.tracked
