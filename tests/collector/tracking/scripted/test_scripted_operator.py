@@ -15,8 +15,8 @@ from dexteleop.collector.tracking.scripted import (
     ScriptedOperator,
     ball_assembly_script,
     stir_in_cup_script,
+    task_scripts,
 )
-from dexteleop.collector.tracking.scripted import task_scripts
 from dexteleop.errors import ConfigError
 from dexteleop.spatial import quat_to_matrix
 
