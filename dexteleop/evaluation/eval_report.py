@@ -99,7 +99,9 @@ def summarize_group(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             "mean_ci95": _interval(mean_interval([r["thumb_contact_force_mean"] for r in rows])),
         },
         "mechanism": {
-            col: _interval(mean_interval([r[col] for r in rows])) for col, _ in MECHANISM_COLUMNS
+            # A column newer than the rows (an older results.csv) reads as missing (NaN).
+            col: _interval(mean_interval([r.get(col, math.nan) for r in rows]))
+            for col, _ in MECHANISM_COLUMNS
         },
         "wall_s_per_trial": _nan_none(mean_interval([r["wall_s"] for r in rows]).value),
     }
