@@ -1,0 +1,125 @@
+"""Trace one closed-loop scripted-operator episode: which fingers touch which object, when.
+
+A debugging aid for operator scripts (not a benchmark figure): runs the teleop path the
+evaluation records with (scripted operator -> arm IK -> retargeting -> simulated robot,
+the robot's force hold lifted) with one residual method, and prints every ``--every``
+ticks the script phase of each hand, each object's height, tilt and per-finger contacts
+(``T`` = that finger of that hand touches it, thumb..little, left then right) and pad
+forces, the spoon tip in the cup frame for Stir in Cup, and the stage result at the end.
+``--shots`` saves PNG frames at the given times (free camera, ``--look`` target).
+
+Usage::
+
+    python benchmarks/trace_scripted_episode.py --task stir_in_cup --method none --seed 100
+    python benchmarks/trace_scripted_episode.py --task stir_in_cup --shots 3.0,4.5 --out DIR
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from dexteleop.collector.tracking.scripted.operator_imperfections import OperatorImperfections
+from dexteleop.errors import ConfigError
+
+
+def _contacts(flags: np.ndarray) -> str:
+    return (
+        "".join("T" if f else "." for f in flags[:5])
+        + "|"
+        + "".join("T" if f else "." for f in flags[5:])
+    )
+
+
+def _tilt(rotation: np.ndarray) -> float:
+    return float(math.acos(float(np.clip(rotation[2, 2], -1.0, 1.0))))
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--task", default="stir_in_cup")
+    p.add_argument("--method", default="none", help="residual preset")
+    p.add_argument("--seed", type=int, default=100, help="operator seed")
+    p.add_argument("--trial", type=int, default=-1, help="trial index (-1: nominal physics)")
+    p.add_argument("--physics-seed", type=int, default=1)
+    p.add_argument("--every", type=int, default=15, help="print every N ticks")
+    p.add_argument("--max-s", type=float, default=None, help="stop after this many s")
+    p.add_argument("--shots", default="", help="times [s] to save frames at, comma-separated")
+    p.add_argument("--look", default="0.32,0.05,0.8", help="camera target x,y,z [m]")
+    p.add_argument("--out", type=Path, default=Path("outputs/trace"))
+    p.add_argument("--fps", type=int, default=30)
+    args = p.parse_args()
+    shots = [float(x) for x in args.shots.split(",") if x]
+    look = [float(x) for x in args.look.split(",")]
+    if len(look) != 3:
+        raise ConfigError(f"--look is {args.look!r}; expected x,y,z [m]")
+
+    from dexteleop.collector import DexTeleopQuest, DexTeleopQuestConfig
+    from dexteleop.configs.residual import residual_preset
+    from dexteleop.evaluation.nominal_trajectory import evaluation_robot_config
+    from dexteleop.robots import DexTeleopBimanual
+
+    fps = args.fps
+    teleop_cfg = DexTeleopQuestConfig(source="scripted", fps=fps)
+    teleop_cfg.residual = residual_preset(args.method, control_rate_hz=float(fps))
+    teleop_cfg.scripted.task = args.task
+    teleop_cfg.scripted.seed = args.seed
+    cpu0 = time.process_time()
+    with (
+        DexTeleopBimanual(evaluation_robot_config(args.task, fps)) as robot,
+        DexTeleopQuest(teleop_cfg) as teleop,
+    ):
+        task = robot.sim.task
+        task.set_trial(None if args.trial < 0 else args.trial, args.physics_seed)
+        robot.reset()
+        teleop.prepare_episode(task.initial_keypoints())
+        source = teleop.source
+        source.imperfections = OperatorImperfections()
+        source.reset()
+        script = source.script
+        ticks = round(fps * (script.duration + 1.0))
+        if args.max_s is not None:
+            ticks = min(ticks, round(fps * args.max_s))
+        sim = robot.sim
+        renderer = camera = None
+        if shots:
+            import mujoco
+            from PIL import Image
+
+            args.out.mkdir(parents=True, exist_ok=True)
+            renderer = mujoco.Renderer(sim.model, 360, 480)
+            camera = mujoco.MjvCamera()
+            camera.lookat[:] = look
+            camera.distance, camera.azimuth, camera.elevation = 0.8, 200.0, -25.0
+        for k in range(ticks):
+            teleop.send_feedback(robot.get_observation())
+            robot.send_action(teleop.get_action())
+            t = k / fps
+            if renderer is not None and any(abs(t - s) < 0.5 / fps for s in shots):
+                renderer.update_scene(sim.data, camera)
+                Image.fromarray(renderer.render()).save(args.out / f"{args.task}_{t:05.2f}.png")
+            if k % args.every:
+                continue
+            state = task.state(sim.model, sim.data)
+            phases = " ".join(f"{s}:{script.label_at(s, t)}" for s in ("left", "right"))
+            parts = [f"{t:5.1f}s {phases} ncon={sim.data.ncon}"]
+            for name, obj in state.objects.items():
+                parts.append(
+                    f"{name} z={obj.pos[2]:.3f} tilt={_tilt(obj.rotation()):.2f} "
+                    f"{_contacts(obj.finger_contact)} F={np.round(obj.fingertip_force, 1).tolist()}"
+                )
+            if "cup" in state.objects and "spoon_tip" in state.points:
+                cup = state.objects["cup"]
+                tip = cup.rotation().T @ (state.points["spoon_tip"] - cup.pos)
+                parts.append(f"tip_in_cup={np.round(tip, 3).tolist()}")
+            print(" | ".join(parts), flush=True)
+        print(robot.episode_metadata().get("stages"))
+    print(f"cpu {time.process_time() - cpu0:.2f} s for {ticks} ticks")
+
+
+if __name__ == "__main__":
+    main()
