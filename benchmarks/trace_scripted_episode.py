@@ -50,8 +50,10 @@ def main() -> None:
     p.add_argument("--max-s", type=float, default=None, help="stop after this many s")
     p.add_argument("--shots", default="", help="times [s] to save frames at, comma-separated")
     p.add_argument("--look", default="0.32,0.05,0.8", help="camera target x,y,z [m]")
+    p.add_argument("--view", default="0.8,200,-25", help="camera distance [m], azimuth, elevation")
     p.add_argument("--out", type=Path, default=Path("outputs/trace"))
     p.add_argument("--fps", type=int, default=30)
+    p.add_argument("--no-imperfections", action="store_true", help="a perfect operator")
     args = p.parse_args()
     shots = [float(x) for x in args.shots.split(",") if x]
     look = [float(x) for x in args.look.split(",")]
@@ -78,7 +80,9 @@ def main() -> None:
         robot.reset()
         teleop.prepare_episode(task.initial_keypoints())
         source = teleop.source
-        source.imperfections = OperatorImperfections()
+        source.imperfections = (
+            OperatorImperfections.none() if args.no_imperfections else OperatorImperfections()
+        )
         source.reset()
         script = source.script
         ticks = round(fps * (script.duration + 1.0))
@@ -94,7 +98,9 @@ def main() -> None:
             renderer = mujoco.Renderer(sim.model, 360, 480)
             camera = mujoco.MjvCamera()
             camera.lookat[:] = look
-            camera.distance, camera.azimuth, camera.elevation = 0.8, 200.0, -25.0
+            camera.distance, camera.azimuth, camera.elevation = (
+                float(v) for v in args.view.split(",")
+            )
         for k in range(ticks):
             teleop.send_feedback(robot.get_observation())
             robot.send_action(teleop.get_action())

@@ -38,6 +38,7 @@ def script_for_task(task_name: str, layout: Layout, speed: float = 1.0) -> Opera
             layout["spoon_tip"],
             cup_radius=preset.cup_radius,
             cup_height=preset.cup_height,
+            spoon_handle_radius=preset.spoon_handle_radius,
             # One spare turn: the detector counts the tip's angle, which lags the hand.
             loops=preset.loops + 1,
             speed=speed,

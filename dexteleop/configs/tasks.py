@@ -153,7 +153,10 @@ class StirInCupPreset:
         name: preset name.
         instruction: task text stored in datasets.
         cup_xy: centre of the cup's base on the table (x, y) [m].
-        cup_radius: outer radius [m].
+        cup_radius: outer radius [m]. 3 cm (a 6 cm tumbler): the robot hand's side grasp
+            opens its thumb-to-fingers gap to ~11 cm, which clears a 6 cm cup (plus the pads)
+            by ~1.7 cm a side against the operator's ~1 cm tracking error; the earlier 8 cm
+            cup left ~1.3 cm and the thumb landed on the rim.
         cup_height: [m].
         cup_wall: wall and bottom thickness [m].
         cup_segments: number of box segments approximating the round wall.
@@ -175,7 +178,7 @@ class StirInCupPreset:
     name: str = "stir_in_cup"
     instruction: str = "Hold the cup with the left hand and stir inside it with the spoon."
     cup_xy: tuple[float, float] = (0.32, 0.20)
-    cup_radius: float = 0.04
+    cup_radius: float = 0.03
     cup_height: float = 0.12
     cup_wall: float = 0.004
     cup_segments: int = 16

@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from dexteleop.configs.tasks import task_preset
 from dexteleop.robots.models.bimanual_constants import TABLE_TOP_Z
 from dexteleop.robots.sim.tasks import ObjectState, TaskState, make_task
 
@@ -195,22 +196,27 @@ def test_ball_settle_timer_restarts_when_a_hand_touches_it_again() -> None:
 
 
 def test_cup_lift_is_measured_at_the_lowest_point_of_its_rim() -> None:
+    p = task_preset("stir_in_cup")
+    r = p.cup_radius - p.cup_wall  # the rim radius the detector measures at
+    drop = r * math.sin(0.4)  # how far a 0.4 rad tilt lowers the rim's low side
     # Tilted 0.4 rad (within max_tilt) with the base centre 1.5 cm up: the low side of the
-    # rim (radius 3.6 cm) is 0.015 - 0.036 sin 0.4 = 1.4 mm above the table, < 1 cm.
+    # rim is 0.015 - r sin 0.4 above the table, < lift_margin (1 cm).
+    assert 0.015 - drop < p.lift_margin < 0.015
     tilted = _obj((*CUP_XY, TABLE_TOP_Z + 0.015), quat=_tilted(0.4), fingers=(L_THUMB, L_INDEX))
     assert not CUP_TASK.stages(_stir(tilted, 0.5)).passed[0]
     upright = _obj((*CUP_XY, TABLE_TOP_Z + 0.015), fingers=(L_THUMB, L_INDEX))
     assert CUP_TASK.stages(_stir(upright, 0.5)).passed[0]
     # The same tilt after a 45 deg turn about the vertical: the rim's low side is still
-    # 0.036 sin 0.4 = 14 mm below the base centre (the turn does not change it), so a
-    # centre 22 mm up leaves the rim 8 mm above the table: not lifted.
+    # r sin 0.4 below the base centre (the turn does not change it), so a centre 2 mm
+    # short of lift_margin + r sin 0.4 up leaves the rim 8 mm above the table: not lifted.
     yawed_tilt = np.empty(4)
     mujoco.mju_mulQuat(
         yawed_tilt,
         np.array([math.cos(math.pi / 8), 0, 0, math.sin(math.pi / 8)]),
         np.array(_tilted(0.4)),
     )
-    yawed = _obj((*CUP_XY, TABLE_TOP_Z + 0.022), quat=yawed_tilt, fingers=(L_THUMB, L_INDEX))
+    z = TABLE_TOP_Z + p.lift_margin + drop - 0.002
+    yawed = _obj((*CUP_XY, z), quat=yawed_tilt, fingers=(L_THUMB, L_INDEX))
     assert not CUP_TASK.stages(_stir(yawed, 0.5)).passed[0]
 
 
@@ -277,7 +283,9 @@ def test_stir_result_fields_are_worked_out_by_hand() -> None:
 def test_cup_lift_uses_the_low_side_whichever_way_it_tilts(axis) -> None:
     a = 0.4
     quat = (math.cos(a / 2), *(math.sin(a / 2) * np.array(axis, float)))
-    drop = 0.036 * math.sin(a)  # the rim's low side is this far below the base centre
+    p = task_preset("stir_in_cup")
+    # The rim's low side (radius: inner wall) is this far below the base centre.
+    drop = (p.cup_radius - p.cup_wall) * math.sin(a)
     for height, lifted in ((0.01 + drop - 0.002, False), (0.01 + drop + 0.002, True)):
         cup = _obj((*CUP_XY, TABLE_TOP_Z + height), quat=quat, fingers=(L_THUMB, L_INDEX))
         assert CUP_TASK.stages(_stir(cup, 0.5)).passed[0] is lifted, (axis, height)

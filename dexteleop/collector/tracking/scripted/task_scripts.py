@@ -23,7 +23,7 @@ from dexteleop.collector.tracking.scripted.robot_hand_preview import (
 )
 from dexteleop.errors import ConfigError
 from dexteleop.robots.models.sharpa_wave_constants import Side
-from dexteleop.spatial import matrix_to_quat, quat_to_matrix
+from dexteleop.spatial import quat_to_matrix
 
 # Ball grasp: wrist pitch [rad], how much lower the hand goes than the robot's pad
 # midpoint on the ball centre [m], and the closure added past first contact [closure units].
@@ -57,48 +57,39 @@ _PLACE_CORRECTION = (0.05, -0.036, 0.0)
 # Height of the retreat over the socket [m], so the fingers clear the placed ball.
 _RETREAT_HEIGHT = 0.15
 OPEN = GraspParams(0.0, 0.0, 0.0)
-# Stir in Cup. Left hand: wrist pitch [rad] (fingers tipped a little down so the forearm
-# clears the table), pre-shape [0-1], closure added past the robot pads' first touch of the
-# cup [closure units] (the servos then press into the wall), the grasp centre's height
-# on the cup [share of the cup height] (below the rim, above the table for the little
-# finger), and how high above the rim the open hand comes in [m]. Right hand: how far the
-# spoon is pulled up its axis to clear the stand [m], the tip's height over the cup's
-# base while stirring [m], and how far on the palm side of the pinch the handle is when
-# the open hand arrives [m].
-_CUP_GRASP_PITCH = 0.25
+# Stir in Cup. Left hand: wrist pitch [rad] (fingers tipped well down: at less pitch the
+# robot's wrist links hang beside the hand and rest on the table, stopping the hand ~5 cm
+# above the planned grasp, so the pads met the rim), pre-shape [0-1] (opens the
+# thumb-to-fingers gap to ~11 cm across a 6 cm cup), ring/little share of the closure
+# (curled, they push the cup's near side with nothing opposing), closure added past the
+# robot pads' first touch of the cup [closure units] (the servos then press into the
+# wall), the grasp centre's height on the cup [share of the cup height], and how high
+# above the rim the open hand comes in [m]. Right hand: wrist pitch of the tripod grip
+# [rad], closure added past the pads' first touch of the handle [closure units], how far
+# above the grip point along the spoon axis the open hand arrives [m], how far the spoon
+# is pulled up its axis to clear the stand [m], and the tip's height over the cup's base
+# while stirring [m].
+_CUP_GRASP_PITCH = 0.6
 _CUP_PRESHAPE = 0.3
-_CUP_SQUEEZE = 0.1
-_CUP_GRIP_HEIGHT = 0.6
+_CUP_RING_LITTLE = 0.0
+_CUP_SQUEEZE = 0.2
+_CUP_GRIP_HEIGHT = 0.5
 _CUP_ABOVE_RIM = 0.05
+_SPOON_GRASP_PITCH = 0.5
+_SPOON_SQUEEZE = 0.15
+_SPOON_ABOVE = 0.06
 _SPOON_PULL = 0.12
-_STIR_TIP_HEIGHT = 0.04
-_PINCH_APPROACH = 0.04
-# How far the handle is turned from the hand's lateral axis towards the wrist [rad].
-_PINCH_TILT = 0.6
-# Pinch keyframes while closing: the wrist keeps the handle between the thumb and index
-# pads at each, as an operator watching the robot hand would.
-_PINCH_STEPS = 4
-# Closure of the middle, ring and little fingers in the pinch [closure units] (the pinch
-# thumb and index do not depend on it) and the ring/little share of it: curled, the middle
-# finger props the handle against the swing about the pads (0.3 keeps the spoon within
-# ~0.05 rad of vertical through the transport; >= 0.5 knocks it in its stand).
-_PINCH_CURL = 0.0
-_PINCH_RING_LITTLE = 1.0
-# World offset of the left grasp centre from the cup axis [m]: +0.01 in Y (away from the
-# palm) cuts the cup's drift on closing from ~3 cm to ~0.5 cm (seed 0), but with the
-# 0.03 m lift the cup then sits on the table too often for stage 1.
-_CUP_GRIP_SHIFT = (0.0, 0.0, 0.0)
+_STIR_TIP_HEIGHT = 0.035
+# Where the cup ends up in the closed left hand relative to where it stood [m]: closing
+# the fingers pushes it back and to the right (perfect operator, dev seed 100: -1.1 cm
+# in X, -1.9 cm in Y); the operator, who sees the cup in the hand, stirs about it there.
+CUP_SETTLE = (-0.011, -0.019, 0.0)
 # The operator's over-closure on Stir in Cup relative to Ball Assembly's (where
-# ``OperatorImperfections.over_closure`` is calibrated); see ``OperatorScript``. Calibrated
-# like Ball Assembly's (``benchmarks/calibrate_operator.py --task stir_in_cup``, method
-# ``none``, operator seeds 100-102): the cup hand's thumb gave 5.6, 3.6, 6.6 and
-# 17.6 +- 8.3 N at 0, 0.15, 0.4 and 0.8 closure units against the paper's 15.6 +- 6.6 N,
-# so 0.8 would match (the spoon hand's pinch, 3.0 N, does not depend on it). Not adopted:
-# this script's cup grasp is not yet one a competent operator would make, and under 0.8 it
-# loses the cup with every method (seed 0, ``dexteleop``: stage 1 fails, the cup drops),
-# so the previous 0.15 closure units are kept until the grasp is fixed.
-# (Kept at 0.15 closure units absolute when Ball Assembly's calibrated default moved
-# from 1.5 to 4.0.)
+# ``OperatorImperfections.over_closure`` is calibrated); see ``OperatorScript``: 0.15
+# closure units absolute (kept when Ball Assembly's calibrated default moved from 1.5 to
+# 4.0). The earlier calibration (0.8 closure units would match the paper's 15.6 N) was of
+# the old cup grasp; with this grasp the no-residual cup thumb already presses 12.7 N in
+# contact at 0.15 (dev seeds, evaluation), and it is not yet recalibrated.
 STIR_OVER_CLOSURE_SCALE = 0.15 / 4.0
 
 
@@ -287,69 +278,48 @@ def robot_cylinder_grasp(
     raise ConfigError(f"a cylinder of radius {radius!r} m is too thin for a fingertip grasp")
 
 
-def frame_from_axes(
-    a_local: NDArray, b_local: NDArray, a_world: NDArray, b_world: NDArray
-) -> NDArray:
-    """Rotation taking ``a_local`` to ``a_world`` and ``b_local`` (made orthogonal to
-    ``a_local``) towards ``b_world`` (made orthogonal to ``a_world``)."""
-
-    def triad(a: NDArray, b: NDArray) -> NDArray:
-        a = np.asarray(a, float) / np.linalg.norm(a)
-        b = np.asarray(b, float) - a * (np.asarray(b, float) @ a)
-        if np.linalg.norm(b) < 1e-6:
-            raise ConfigError(f"directions {a!r} and {b!r} are parallel")
-        b = b / np.linalg.norm(b)
-        return np.column_stack([a, b, np.cross(a, b)])
-
-    return triad(a_world, b_world) @ triad(a_local, b_local).T
-
-
-def robot_pinch(preview: RobotHandPreview, grasp: GraspParams) -> tuple[NDArray, NDArray]:
-    """Midpoint of the robot thumb and index pads at ``grasp`` (reached by closing from the
-    open hand) and the unit thumb-to-index direction, wrist frame."""
-    P = preview.pads(grasp)
-    d = P[1] - P[0]
-    return 0.5 * (P[0] + P[1]), d / np.linalg.norm(d)
-
-
 def stir_in_cup_script(
     cup_position: NDArray | tuple[float, float, float],
     spoon_grasp_position: NDArray | tuple[float, float, float],
     spoon_tip_position: NDArray | tuple[float, float, float],
-    cup_radius: float = 0.04,
+    cup_radius: float = 0.03,
     cup_height: float = 0.12,
+    spoon_handle_radius: float = 0.005,
     loops: int = 4,
-    loop_radius: float = 0.015,
+    loop_radius: float = 0.012,
     robot_hand_scale: float = DEFAULT_HAND_SCALE,
     lift_height: float = 0.03,
     speed: float = 1.0,
+    hold_s: float = 0.0,
 ) -> OperatorScript:
     """Bimanual stirring: the left hand lifts and holds the cup, the right hand stirs.
 
     Left hand: palm facing the cup from its left (+Y), fingers forward; a fingertip grasp
-    with the thumb behind the cup and the index/middle tips in front of it, at the height
-    that keeps the little finger clear of the table and the index below the rim; then the
-    cup is lifted ``lift_height`` and held there while the right hand stirs.
+    with the thumb behind the cup and the index, middle and ring tips in front of it;
+    the cup is lifted ``lift_height`` and held there while the right hand stirs.
 
-    Right hand: a thumb-index pinch of the spoon handle with the fingers pointing down the
-    handle and the palm facing forward (+X); the spoon is pulled up out of its stand,
+    Right hand: a tripod grip of the spoon handle from above (palm down, the thumb pad
+    on the handle's back, the index and middle pads on its front, as when picking a
+    pencil out of a cup); the spoon is pulled up out of its stand along its axis,
     carried over the cup, dipped until its tip is near the cup's floor and circled
-    ``loops`` times about the cup's axis, then lifted out and put back.
+    ``loops`` times about the cup's axis, then lifted out over the cup.
 
     Like :func:`ball_assembly_script` this plans the *robot* hand (the hand model at the
     retargeter's ``robot_hand_scale``) rooted at the commanded wrist pose.
 
     Args:
         cup_position: centre of the cup's base on the table, m.
-        spoon_grasp_position: the handle's pinch point (near its top), m.
-        spoon_tip_position: the spoon's bowl centre, m; with the pinch point it gives the
-            spoon's axis, which the spoon keeps in the hand.
+        spoon_grasp_position: the handle's grip point (near its top), m.
+        spoon_tip_position: the spoon's bowl centre, m; with the grip point it gives the
+            spoon's axis, along which the hand pulls it out of its stand.
         cup_radius, cup_height: cup size, m.
+        spoon_handle_radius: m (the tripod closes until its pads touch a handle this thick).
         loops: stirring circles (one more than a detector asks for absorbs the tip lag).
         loop_radius: radius of the tip's circle about the cup axis, m.
         robot_hand_scale: robot hand size relative to the operator's hand.
         lift_height: how far the cup is lifted off the table, m.
         speed: >1 moves faster (all phase durations divided by it).
+        hold_s: extra time the cup stays lifted after the spoon is out, s.
     """
     cup = _vec(cup_position, "cup_position")
     spoon = _vec(spoon_grasp_position, "spoon_grasp_position")
@@ -358,27 +328,27 @@ def stir_in_cup_script(
         raise ConfigError(f"loops is {loops!r}; expected an integer >= 1")
     if not speed > 0:
         raise ConfigError(f"speed is {speed!r}; expected > 0")
+    if not hold_s >= 0:
+        raise ConfigError(f"hold_s is {hold_s!r}; expected >= 0 s")
     if not 0.0 < loop_radius < cup_radius:
         raise ConfigError(f"loop_radius is {loop_radius!r} m; expected in (0, {cup_radius})")
     d = 1.0 / speed
     rest_q = wrist_orientation(pitch=0.3)
 
     # -- left hand: cup ------------------------------------------------------------------
-    # Palm towards -Y, thumb up, fingers forward and tipped a little down: the thumb pad
-    # presses the cup's back (-X), the index and middle pads its front (+X), the ring and
-    # little fingers stay straight (curled, they would dig into the cup's near side and
-    # push it away with nothing opposing them).
+    # Palm towards -Y, fingers forward and tipped a little down: the thumb pad presses
+    # the cup's back (-X), the index, middle and ring pads its front (+X).
     ql = wrist_orientation(pitch=_CUP_GRASP_PITCH, roll=-np.pi / 2)
     Rl = quat_to_matrix(ql)
     left = RobotHandPreview("left", robot_hand_scale=robot_hand_scale)
-    cup_open = GraspParams(_CUP_PRESHAPE, 0.0, 0.0, 1.0, ring_little=0.0)
+    cup_open = GraspParams(_CUP_PRESHAPE, 0.0, 0.0, 1.0, ring_little=_CUP_RING_LITTLE)
     contact, centre = robot_cylinder_grasp(left, Rl, cup_radius, cup_open)
     cup_grip = cup_open.with_closure(contact + _CUP_SQUEEZE)
     grip = cup + np.array([0.0, 0.0, _CUP_GRIP_HEIGHT * cup_height])
 
     def L(c: NDArray) -> tuple[float, float, float]:
         """Wrist putting the robot grasp centre on the cup axis point ``c`` (world, m)."""
-        w = c + np.asarray(_CUP_GRIP_SHIFT) - Rl @ centre
+        w = c - Rl @ centre
         return (float(w[0]), float(w[1]), float(w[2]))
 
     # The open hand comes down over the cup (its pads clear the wall all round), then
@@ -393,96 +363,61 @@ def stir_in_cup_script(
     if tip_to_grasp < 0.03:
         raise ConfigError("spoon grasp and tip positions coincide; expected the handle top")
     axis = axis / tip_to_grasp
-    # Handshake posture: fingers forward, thumb up, the handle upright in front of the
-    # palm across the hand (along the wrist's -X, index side up), so the thumb and index
-    # pads squeeze it from its two sides while the other fingers, straight, stay clear.
-    right = RobotHandPreview("right", robot_hand_scale=robot_hand_scale)
-    pre_pinch = GraspParams(0.3, 0.0, 0.3)
-    pinch = GraspParams(0.3, _PINCH_CURL, 1.0, ring_little=_PINCH_RING_LITTLE)
-    mid, u = robot_pinch(right, pinch)
-    # The handle runs across the thumb-index line, turned from the hand's lateral axis
-    # towards the wrist so the fingers tip down and the wrist and forearm stay clear of
-    # the table and the stand.
-    lateral = np.array([-1.0, 0.0, 0.0])
-    lateral = lateral - u * (lateral @ u)
-    lateral /= np.linalg.norm(lateral)
-    n = np.cross(lateral, u)
-    n = n if n[2] > 0 else -n
-    a_local = np.cos(_PINCH_TILT) * lateral + np.sin(_PINCH_TILT) * n
-    Rr = frame_from_axes(a_local, np.array([0.0, 0.0, -1.0]), axis, np.array([1.0, 0.0, 0.0]))
-    qr = matrix_to_quat(Rr)
-    # While closing, each keyframe keeps the handle on the midpoint of the current pads.
-    closing = [
-        GraspParams.lerp(pre_pinch, pinch, k / _PINCH_STEPS) for k in range(_PINCH_STEPS + 1)
-    ]
-    mids = [right.pads(g)[:2].mean(axis=0) for g in closing[:-1]] + [mid]
-    # The open hand arrives with the handle on the palm side of the pads, out of the
-    # thumb-index gap's mouth, then slides onto it.
-    mouth = np.cross(a_local / np.linalg.norm(a_local), u)
-    mouth = mouth if mouth[1] < 0 else -mouth  # palmar (-Y)
+    # Palm down, fingers forward and tipped down: the fingertip-sphere grasp (thumb
+    # opposed to the index and middle tips) closed on the handle is a tripod grip.
+    robot = HumanHandModel(robot_hand_scale)
+    qr = wrist_orientation(pitch=_SPOON_GRASP_PITCH)
+    Rr = quat_to_matrix(qr)
+    s_contact, s_centre = sphere_grasp(robot, "right", spoon_handle_radius)
+    tripod = GraspParams(1.0, s_contact + _SPOON_SQUEEZE, 0.0, 1.0)
+    tripod_open = GraspParams(1.0, 0.0, 0.0, 1.0)
 
-    def R(g: NDArray, m: NDArray = mid) -> tuple[float, float, float]:
-        """Wrist putting the pinch point ``m`` (wrist frame) at spoon point ``g`` (world, m)."""
-        w = g - Rr @ m
+    def R(g: NDArray) -> tuple[float, float, float]:
+        """Wrist putting the tripod centre at spoon point ``g`` (world, m)."""
+        w = g - Rr @ s_centre
         return (float(w[0]), float(w[1]), float(w[2]))
 
     out = axis * _SPOON_PULL  # clears the stand with the bowl
-    # Grasp point positions that put the tip at a height over the (lifted) cup's floor.
-    cup_axis = cup + np.array([0.0, 0.0, lift_height])
+    # Grip point positions that put the tip at a height over the (lifted) cup's floor.
+    cup_axis = cup + np.asarray(CUP_SETTLE) + np.array([0.0, 0.0, lift_height])
     tip_at = lambda p: p + axis * tip_to_grasp  # noqa: E731
     over_cup = tip_at(cup_axis + np.array([0.0, 0.0, cup_height + 0.03]))
     stir_c = cup_axis + np.array([0.0, 0.0, _STIR_TIP_HEIGHT])
-    outside = mids[0] + _PINCH_APPROACH * mouth
 
     left_steps = [
         (0.0, rest_position("left"), rest_q, OPEN, "start"),
-        (0.8, rest_position("left"), rest_q, OPEN, "start"),
-        (2.2, L(above + side_off), ql, cup_open, "reach cup"),
-        (3.0, L(above), ql, cup_open, "approach"),
-        (3.7, L(grip), ql, cup_open, "descend"),
-        (4.4, L(grip), ql, cup_grip, "close"),
-        (4.7, L(grip), ql, cup_grip, "grip"),
-        (5.5, L(lifted), ql, cup_grip, "lift"),
+        (0.5, rest_position("left"), rest_q, OPEN, "start"),
+        (1.8, L(above + side_off), ql, cup_open, "reach cup"),
+        (2.5, L(above), ql, cup_open, "approach"),
+        (3.2, L(grip), ql, cup_open, "descend"),
+        (3.9, L(grip), ql, cup_grip, "close"),
+        (4.2, L(grip), ql, cup_grip, "grip"),
+        (5.0, L(lifted), ql, cup_grip, "lift"),
     ]
     right_steps = [
         (0.0, rest_position("right"), rest_q, OPEN, "start"),
-        (0.8, rest_position("right"), rest_q, OPEN, "start"),
-        (3.3, R(spoon + [-0.05, 0.0, 0.03], outside), qr, pre_pinch, "reach spoon"),
-        (3.9, R(spoon, outside), qr, pre_pinch, "approach"),
-        (4.4, R(spoon, mids[0]), qr, pre_pinch, "slide in"),
+        (0.5, rest_position("right"), rest_q, OPEN, "start"),
+        (2.0, R(spoon + axis * _SPOON_ABOVE), qr, tripod_open, "reach spoon"),
+        (2.8, R(spoon), qr, tripod_open, "descend"),
+        (3.5, R(spoon), qr, tripod, "pinch"),
+        (3.8, R(spoon), qr, tripod, "hold"),
+        (4.8, R(spoon + out), qr, tripod, "pull out"),
+        (6.6, R(over_cup), qr, tripod, "transport"),
+        (7.4, R(tip_at(stir_c + [loop_radius, 0.0, 0.0])), qr, tripod, "dip"),
     ]
-    for k in range(1, _PINCH_STEPS + 1):
-        right_steps.append((4.4 + 0.15 * k, R(spoon, mids[k]), qr, closing[k], "pinch"))
-    right_steps += [
-        (5.3, R(spoon), qr, pinch, "hold"),
-        (6.5, R(spoon + out), qr, pinch, "pull out"),
-        (8.5, R(over_cup), qr, pinch, "transport"),
-        (9.5, R(tip_at(stir_c + [loop_radius, 0.0, 0.0])), qr, pinch, "dip"),
-    ]
-    t = 9.5
-    per_loop, n_pts = 1.2, 8
+    t = 7.4
+    per_loop, n_pts = 1.0, 8
     for _ in range(loops):
         for j in range(1, n_pts + 1):
             a = 2 * np.pi * j / n_pts
             p = stir_c + loop_radius * np.array([np.cos(a), np.sin(a), 0.0])
             t += per_loop / n_pts
-            right_steps.append((t, R(tip_at(p)), qr, pinch, "stir"))
-    right_steps += [
-        (t + 1.0, R(over_cup), qr, pinch, "lift out"),
-        (t + 2.5, R(spoon + out), qr, pinch, "return"),
-        (t + 3.3, R(spoon + 0.1 * out), qr, pinch, "place"),
-        (t + 3.8, R(spoon + 0.1 * out, mids[0]), qr, pre_pinch, "release"),
-        (t + 4.5, R(spoon + 0.1 * out, outside), qr, OPEN, "retreat"),
-        (t + 5.7, rest_position("right"), rest_q, OPEN, "rest"),
-    ]
-    t_end = t + 5.7
-    left_steps += [
-        (t + 1.0, L(lifted), ql, cup_grip, "hold"),
-        (t + 2.0, L(grip), ql, cup_grip, "put down"),
-        (t + 2.6, L(grip), ql, cup_open, "release"),
-        (t + 3.4, L(above), ql, cup_open, "retreat"),
-        (t_end, rest_position("left"), rest_q, OPEN, "rest"),
-    ]
+            right_steps.append((t, R(tip_at(p)), qr, tripod, "stir"))
+    right_steps.append((t + 0.8, R(over_cup), qr, tripod, "lift out"))
+    t_end = t + 0.8 + hold_s
+    if hold_s > 0:
+        right_steps.append((t_end, R(over_cup), qr, tripod, "hold"))
+    left_steps.append((t_end, L(lifted), ql, cup_grip, "hold"))
     hands: dict[Side, list[HandKeyframe]] = {
         "left": [_kf(tt * d, p, qq, g, lab) for tt, p, qq, g, lab in left_steps],
         "right": [_kf(tt * d, p, qq, g, lab) for tt, p, qq, g, lab in right_steps],

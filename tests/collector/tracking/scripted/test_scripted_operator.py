@@ -17,6 +17,7 @@ from dexteleop.collector.tracking.scripted import (
     stir_in_cup_script,
     task_scripts,
 )
+from dexteleop.collector.tracking.scripted.task_scripts import CUP_SETTLE
 from dexteleop.errors import ConfigError
 from dexteleop.spatial import quat_to_matrix
 
@@ -173,15 +174,21 @@ def test_stir_script_circles_the_robot_spoon_tip_inside_the_cup():
     ]
     stir = [f for f in frames if s.label_at("right", f.seq / 30) == "stir"]
     # The script plans the robot hand: the operator's wrist-to-tip vectors scaled by the
-    # retargeter's hand scale (1.2), so the robot pinch point is this one.
-    human = np.array([f.right.joint_positions[[1, 5, 10]] for f in stir])  # wrist, tips
+    # retargeter's hand scale (1.2); the tripod's centre is midway between the thumb tip
+    # and the middle of the index and middle tips.
+    human = np.array([f.right.joint_positions[[1, 5, 10, 15]] for f in stir])
     wrist = human[:, 0]
-    pinch = wrist + 1.2 * (0.5 * (human[:, 1] + human[:, 2]) - wrist)
-    # The spoon keeps its axis in the hand: the tip is the pinch point less that vector.
+    centre = 0.5 * (human[:, 1] + 0.5 * (human[:, 2] + human[:, 3]))
+    pinch = wrist + 1.2 * (centre - wrist)
+    # The spoon keeps its axis in the hand: the tip is the grip point less that vector.
     tip_pts = pinch - (grasp - tip)
-    r = np.linalg.norm(tip_pts[:, :2] - cup[:2], axis=1)
-    assert len(stir) > 30 and np.all(r < 0.03) and np.all(r > 0.004)
-    assert np.ptp(tip_pts[:, 0]) > 0.02
+    # It winds about the cup (where the cup sits in the closed left hand) once per loop,
+    # inside the wall (inner radius 2.6 cm).
+    d = tip_pts[:, :2] - (cup[:2] + np.asarray(CUP_SETTLE[:2]))
+    r = np.linalg.norm(d, axis=1)
+    angle = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+    assert len(stir) > 30 and np.all(r < 0.026)
+    assert abs(angle[-1] - angle[0]) > 2 * 2 * np.pi * 0.9
     # Tip inside the cup's height (12 cm) while stirring: above the floor, below the rim.
     assert np.all(tip_pts[:, 2] > cup[2] + 0.01) and np.all(tip_pts[:, 2] < cup[2] + 0.12)
     # Meanwhile the left hand stays beside the cup.
