@@ -27,7 +27,9 @@ def test_every_group_names_existing_modules_and_tests_of_the_full_pass() -> None
             assert files, f"group {name}: {pattern} matches no file"
             covered |= {f.relative_to(REPO_ROOT).as_posix() for f in files}
         for test in group["tests"]:
-            assert (REPO_ROOT / test).exists(), f"group {name}: {test} does not exist"
+            assert (REPO_ROOT / test.split("::")[0]).exists(), (
+                f"group {name}: {test} does not exist"
+            )
     in_full = {f.relative_to(REPO_ROOT).as_posix() for p in full for f in REPO_ROOT.glob(p)}
 
     # The groups split the full pass exactly (package __init__ files only re-export).
