@@ -130,6 +130,25 @@ def test_order_checks_and_stream_epoch() -> None:
     assert src.stream_epoch == 2
     assert src._accept(_frame(0, 0.5), now=0.0) and src.latest.seq == 0
     assert src.status(0.0).frames_accepted == 5
+    # Each further gap counts on from there.
+    assert src._accept(_frame(1 + MAX_SEQ_GAP, 4.0), now=0.0) and src.stream_epoch == 3
+
+
+def test_default_timeout_and_repeated_loss() -> None:
+    src = _Source()
+    assert src.is_connected is False
+    src.connect()
+    src.disconnect()
+    assert src.is_connected is False
+    # 0.25 s by default.
+    assert src._accept(_frame(0, 0.0), now=0.0)
+    assert not src.status(0.25).lost and src.status(0.26).lost
+    # Every loss and every recovery is counted, not just the first.
+    for i in range(1, 4):
+        assert src._accept(_frame(i, float(i)), now=float(i))
+        assert src.status(i + 0.5).lost
+    st = src.status(10.0)
+    assert st.lost_count == 4 and st.recovered_count == 3
 
 
 def test_quality_thresholds_are_checked() -> None:
@@ -176,6 +195,24 @@ def test_quality_warnings_at_their_thresholds() -> None:
     q.reset(base)
     _ticks(q, 2, base, tracked=False, frame_used=False)
     assert q.warnings() == [NO_FRAMES, NO_TRACKED_FRAME]
+    # A source that reports no counters at all produced nothing either.
+    q.reset({})
+    _ticks(q, 2, {})
+    assert q.warnings() == [NO_FRAMES]
+
+
+def test_summary_without_source_counters_and_rounding() -> None:
+    q = TrackingQuality(0.1)
+    q.reset({})
+    # 2 of 3 ticks tracked; one latency of 12.3456 ms.
+    q.tick(True, True, False, 0.0123456, {})
+    q.tick(True, False, False, None, {})
+    q.tick(False, False, False, None, {})
+    s = q.summary()
+    assert s["frames_received"] == 0 and s["frames_accepted"] == 0 and s["reconnects"] == 0
+    assert s["rejected"] == {} and s["closes"] == {}
+    assert s["tracked_fraction"] == 0.6667 and s["tracking_lost_s"] == 0.1
+    assert s["latency_p50_ms"] == 12.35 and s["latency_p99_ms"] == 12.35
 
 
 @pytest.mark.parametrize(
