@@ -179,3 +179,167 @@ def test_writer_output_read_by_the_stock_reader_matches_hand_written_json(tmp_pa
     # float64 resolution, ~0.2 us at today's epoch).
     assert abs(got["/tracking/head"][1] - T_FIRST) < 1000
     assert abs(got["/episode/events"][1] - (T_FIRST + 500_000_000)) < 1000
+
+
+# --------------------------------------- survivors of the mutation run (docs/testing.md)
+def _content(record: bytes) -> bytes:
+    return record[9:]  # after the opcode (1 B) and the length (8 B)
+
+
+def test_resync_record_checks_on_handmade_records() -> None:
+    """The checks a rescan uses to resume after damage, on records built from the spec."""
+    channels = {1: object()}  # only the id is looked up
+    validates = McapStreamReader._validates
+    msg = _message(1, 0, T_FIRST, {"seq": 1})
+    assert validates(0x05, _content(msg), channels)
+    assert not validates(0x05, _content(_message(2, 0, T_FIRST, {"seq": 1})), channels)
+    assert not validates(0x05, _content(_message(1, 0, T_FIRST, [1, 2])), channels)
+    assert validates(0x04, _content(_channel(3, "/tracking/head")), channels)
+    assert not validates(0x04, _content(_channel(3, "tracking/head")), channels)
+    records = _message(1, 0, T_FIRST, {"seq": 1})
+    assert validates(0x06, _content(_chunk(records, T_FIRST, T_FIRST)), channels)
+    # A chunk whose CRC field is 0 ("not computed") cannot be told from noise.
+    assert not validates(0x06, _content(_chunk(records, T_FIRST, T_FIRST, crc=0)), channels)
+    assert not validates(0x06, _content(_chunk(records, T_FIRST, T_FIRST, crc=1)), channels)
+    # Data end holds exactly a 4-byte CRC.
+    assert validates(0x0F, struct.pack("<I", 0), channels)
+    assert not validates(0x0F, struct.pack("<IB", 0, 0), channels)
+    assert not validates(0x02, struct.pack("<QQI", 0, 0, 0), channels)  # not resumable
+    # A plausible next record: a known opcode whose length fits in the file.
+    plausible = McapStreamReader._plausible
+    assert plausible(_record(0x0F, b"\0" * 4), 0)
+    assert plausible(b"", 0)  # the end of the file
+    assert not plausible(b"\x7f" + struct.pack("<Q", 0), 0)  # unknown opcode
+    assert not plausible(_record(0x0F, b"\0" * 4)[:-1], 0)  # runs past the end
+    assert not plausible(b"\x0f\0\0", 0)  # not even a header left
+
+
+def test_a_frame_missing_its_head_is_dropped_not_mixed_with_the_next(tmp_path) -> None:
+    t0 = T_FIRST
+    out = _schema(1) + b"".join(_channel(i + 1, t) for i, t in enumerate(TOPICS))
+    # Frame 4 lost its head message; frame 5 is complete.
+    out += _message(2, 0, t0, _hand_json("left", True))
+    out += _message(3, 1, t0, _hand_json("right", False))
+    left5 = _hand_json("left", False) | {"seq": 5}
+    out += _message(1, 2, t0 + 1, HEAD_JSON | {"seq": 5})
+    out += _message(2, 3, t0 + 1, left5)
+    out += _message(3, 4, t0 + 1, _hand_json("right", True) | {"seq": 5})
+    path = tmp_path / "gap.mcap"
+    path.write_bytes(_file(_chunk(out, t0, t0 + 1)))
+    (frame,) = McapStreamReader(path).items()
+    assert frame.seq == 5 and not frame.left.tracked and frame.right.tracked
+
+
+def test_hand_messages_with_integer_values_decode_to_floats() -> None:
+    from dexteleop.datasets.mcap.tracking_codec import message_to_hand
+
+    msg = _hand_json("left", True) | {"orientations_wxyz": [1, 0, 0, 0] * 26}
+    msg |= {"positions": [0] * 78, "radii": [0] * 26}
+    hand = message_to_hand(msg)
+    for a in (hand.joint_positions, hand.joint_quats_wxyz, hand.joint_radii):
+        assert a.dtype == np.float64
+    assert hand.joint_valid.dtype == np.bool_
+
+
+def test_read_report_dict_layout() -> None:
+    from dexteleop.datasets.mcap.mcap_read_report import McapReadReport, SkippedRegion
+
+    report = McapReadReport(
+        size_bytes=100,
+        chunks_read=2,
+        chunks_skipped=1,
+        messages_read=7,
+        messages_skipped=3,
+        messages_expected=12,
+        skipped=[SkippedRegion(40, 20, "chunk CRC mismatch")],
+        summary_read=True,
+        truncated=True,
+    )
+    assert report.to_dict() == {
+        "size_bytes": 100,
+        "chunks_read": 2,
+        "chunks_skipped": 1,
+        "messages_read": 7,
+        "messages_skipped": 3,
+        "messages_expected": 12,
+        "summary_read": True,
+        "truncated": True,
+        "skipped": [[40, 20, "chunk CRC mismatch"]],
+    }
+
+
+def test_seek_before_connect_starts_there(tmp_path) -> None:
+    from dexteleop.datasets.mcap import McapReplaySource
+
+    t0 = T_FIRST
+    out = _schema(1) + b"".join(_channel(i + 1, t) for i, t in enumerate(TOPICS))
+    for k in range(3):  # frames 0, 1, 2 at 0, 1 and 2 s
+        t = t0 + k * 1_000_000_000
+        stamps = {"seq": k, "t_monotonic": 12.5 + k}
+        out += _message(1, 3 * k, t, HEAD_JSON | stamps)
+        out += _message(2, 3 * k + 1, t, _hand_json("left", True) | stamps)
+        out += _message(3, 3 * k + 2, t, _hand_json("right", True) | stamps)
+    path = tmp_path / "three.mcap"
+    path.write_bytes(_file(_chunk(out, t0, t0 + 2_000_000_000)))
+    src = McapReplaySource(path, speed=None)
+    src.seek(1.0)
+    src.connect()
+    assert src.read().seq == 1
+
+
+def test_foxglove_scene_entity_layout() -> None:
+    """A foxglove.SceneUpdate written out by hand from Foxglove's SceneEntity schema."""
+    from dexteleop.datasets.mcap.foxglove_scene import frame_to_scene_update
+
+    positions = np.array([[0.01 * j, 0.0, 0.0] for j in range(26)])
+    valid = np.zeros(26, bool)
+    valid[1:6] = True  # the wrist and the thumb: one full chain
+    radii = np.full(26, 0.01)
+    radii[1] = 0.002  # drawn at the 4 mm minimum
+    quats = np.tile([1.0, 0.0, 0.0, 0.0], (26, 1))
+    left = HandFrame("left", True, positions, quats, valid, radii)
+    head = Pose(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+    frame = TrackingFrame(1.0, 2.0, head, left, HandFrame.untracked("right"), "xr", 0)
+    ts = {"sec": 2, "nsec": 0}
+    blue = {"r": 0.24, "g": 0.55, "b": 1.0, "a": 1.0}
+    upright = {"x": 0, "y": 0, "z": 0, "w": 1}
+    points = [{"x": 0.01 * j, "y": 0.0, "z": 0.0} for j in range(1, 6)]
+    spheres = [
+        {
+            "pose": {"position": p, "orientation": upright},
+            "size": dict.fromkeys("xyz", d),
+            "color": blue,
+        }
+        for p, d in zip(points, [0.008, 0.02, 0.02, 0.02, 0.02], strict=True)
+    ]
+    line = {
+        "type": 0,
+        "pose": {"position": {"x": 0.0, "y": 0.0, "z": 0.0}, "orientation": upright},
+        "thickness": 0.004,
+        "scale_invariant": False,
+        "points": points,
+        "color": blue,
+        "colors": [],
+        "indices": [],
+    }
+    assert frame_to_scene_update(frame, ts) == {
+        "deletions": [{"timestamp": ts, "type": 0, "id": "right_hand"}],
+        "entities": [
+            {
+                "timestamp": ts,
+                "frame_id": "xr",
+                "id": "left_hand",
+                "lifetime": {"sec": 0, "nsec": 0},
+                "frame_locked": False,
+                "metadata": [],
+                "arrows": [],
+                "cubes": [],
+                "spheres": spheres,
+                "cylinders": [],
+                "lines": [line],
+                "triangles": [],
+                "texts": [],
+                "models": [],
+            }
+        ],
+    }
