@@ -343,3 +343,64 @@ def test_foxglove_scene_entity_layout() -> None:
             }
         ],
     }
+
+
+def _unchunked(*records: bytes, footer: bool = True) -> bytes:
+    header = _record(0x01, _string("") + _string("handmade"))
+    end = _record(0x02, struct.pack("<QQI", 0, 0, 0)) + MAGIC if footer else b""
+    return MAGIC + header + b"".join(records) + end
+
+
+def _read(tmp_path, data: bytes):
+    path = tmp_path / "damaged.mcap"
+    path.write_bytes(data)
+    reader = McapStreamReader(path)
+    return [m.topic for m in reader.messages()], reader.report
+
+
+def test_scan_resumes_at_the_next_message_after_an_undecodable_record(tmp_path) -> None:
+    head = _channel(1, "/tracking/head")
+    bad = _record(0x05, b"\0\0") + b"\xff\xff\xff"  # too short to be a message, then junk
+    good = _message(1, 0, T_FIRST, {"seq": 1})
+    topics, report = _read(tmp_path, _unchunked(head, bad, good, _record(0x0F, b"\0" * 4)))
+    assert topics == ["/tracking/head"] and report.messages_read == 1
+    assert len(report.skipped) == 1 and report.skipped[0].length == len(bad)
+
+
+def test_scan_skips_to_the_end_when_nothing_follows_an_undecodable_record(tmp_path) -> None:
+    bad = _record(0x05, b"\0\0") + b"\xff\xff\xff"
+    topics, report = _read(tmp_path, _unchunked(_channel(1, "/tracking/head"), bad, footer=False))
+    assert topics == [] and report.skipped[-1].reason.startswith("message: ")
+
+
+def test_scan_reports_what_it_could_not_read(tmp_path) -> None:
+    # Junk with an intact footer after it: skipped, but the file is not truncated.
+    _, report = _read(tmp_path, _unchunked(b"\x7f" * 20))
+    (region,) = report.skipped
+    assert not report.truncated and region.reason.endswith("; nothing after")
+    # A known record that claims to run past the end: truncated.
+    runaway = bytes([0x04]) + struct.pack("<Q", 1 << 40) + _content(_channel(3, "/t"))
+    _, report = _read(tmp_path, _unchunked(runaway))
+    assert report.truncated and "runs past the end" in report.skipped[0].reason
+    # A file that stops inside a record header.
+    _, report = _read(tmp_path, _unchunked(b"\x05\x00", footer=False))
+    assert report.truncated and report.skipped[-1].reason == "truncated record header"
+
+
+def test_read_report_description() -> None:
+    from dexteleop.datasets.mcap.mcap_read_report import McapReadReport, SkippedRegion
+
+    report = McapReadReport(chunks_read=2, messages_read=7, summary_read=True)
+    assert report.describe() == "7 messages read from 2 chunks, 0 chunks skipped"
+    report.skipped = [SkippedRegion(10 * i, 5, "bad") for i in range(8)]
+    text = report.describe()
+    assert text.endswith("; bytes 70..75 (5 B): bad") and "more" not in text
+    report.skipped.append(SkippedRegion(90, 5, "bad"))
+    assert report.describe().endswith("; bytes 70..75 (5 B): bad; ... 1 more")
+
+
+def test_writer_creates_missing_folders(tmp_path) -> None:
+    path = tmp_path / "a" / "b" / "c.mcap"
+    with McapStreamWriter(path) as w:
+        w.write_event(EpisodeEvent(EpisodeEventKind.START, 1.0, 2.0))
+    assert [m.topic for m in McapStreamReader(path).messages()] == ["/episode/events"]
