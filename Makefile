@@ -38,7 +38,8 @@ bench: setup
 	for b in benchmarks/bench_*.py; do $(PY) $$b || exit 1; done
 
 # Mutation testing of the safety and data modules (docs/testing.md); outside CI: the full
-# pass takes hours on two cores. One group: `make mutation GROUPS=limiter`.
+# pass takes hours on two cores. One group: `make mutation GROUPS=limiter`; a random
+# sample of a group's mutants: `make mutation GROUPS=writer MUTATION_ARGS="--sample 80 --seed 16"`.
 mutation: setup
 	$(PY) -m pip install --quiet -e '.[mutation]'
-	$(PY) scripts/mutation.py $(GROUPS)
+	$(PY) scripts/mutation.py $(GROUPS) $(MUTATION_ARGS)
