@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
+from dexteleop.collector.tracking.episode_event import EpisodeEvent, EpisodeEventKind
 from dexteleop.datasets.dataset_schema import CONTACT_KEYS, FORCE_KEYS, JOINT_KEYS, DatasetSchema
 from dexteleop.datasets.episode_writer import (
     JOURNAL,
@@ -44,7 +45,9 @@ def test_saved_episodes_load_with_stock_lerobot(tmp_path):
     rng = np.random.default_rng(0)
     root = tmp_path / "ds"
     with EpisodeWriter(REPO, root, SCHEMA, 30, "dexteleop_bimanual") as w:
+        w.log_event("start", "keyboard")  # no episode MCAP open yet: not recorded
         q0 = _record(w, rng, 6)
+        w.log_event("stop", "keyboard")
         saved = w.save_episode({"peak_force_n": 1.5})
         _record(w, rng, 4, task="other")
         w.save_episode()
@@ -63,6 +66,9 @@ def test_saved_episodes_load_with_stock_lerobot(tmp_path):
     for r in records:
         topics = {m.topic for m in McapStreamReader(root / r["mcap"]).messages()}
         assert {"/robot/joint_state", "/robot/tactile", "/teleop/command"} <= topics
+    items = McapStreamReader(root / records[0]["mcap"]).items()
+    events = [(e.kind, e.origin) for e in items if isinstance(e, EpisodeEvent)]
+    assert events == [(EpisodeEventKind.STOP, "keyboard")]
 
 
 def test_rerecord_discards_and_resume_continues(tmp_path):
