@@ -46,12 +46,15 @@ def test_saved_episodes_load_with_stock_lerobot(tmp_path):
     root = tmp_path / "ds"
     with EpisodeWriter(REPO, root, SCHEMA, 30, "dexteleop_bimanual") as w:
         w.log_event("start", "keyboard")  # no episode MCAP open yet: not recorded
+        w.log_hardware([{"kind": "fault", "detail": "before the first frame"}])  # kept
         q0 = _record(w, rng, 6)
         w.log_event("stop", "keyboard")
-        saved = w.save_episode({"peak_force_n": 1.5})
+        saved = w.save_episode({"peak_force_n": 1.5, "tracking_quality": {"ticks": 6}})
         _record(w, rng, 4, task="other")
         w.save_episode()
     assert saved.episode_index == 0 and saved.length == 6
+    # Once closed, the writer's own dataset decodes its video too (its decoding backend).
+    assert w.dataset[3]["observation.images.head"].shape == (3, 48, 64)
     ds = LeRobotDataset(REPO, root=root)
     assert ds.num_episodes == 2 and len(ds) == 10
     assert ds.meta.robot_type == "dexteleop_bimanual"
@@ -62,13 +65,16 @@ def test_saved_episodes_load_with_stock_lerobot(tmp_path):
     assert ds.meta.features["observation.state"]["names"][0] == "left_shoulder_pan.pos"
     records = read_episode_records(root)
     assert [r["episode_index"] for r in records] == [0, 1]
-    assert records[0]["extra"] == {"peak_force_n": 1.5}
+    assert records[0]["extra"] == {"peak_force_n": 1.5, "tracking_quality": {"ticks": 6}}
     for r in records:
         topics = {m.topic for m in McapStreamReader(root / r["mcap"]).messages()}
         assert {"/robot/joint_state", "/robot/tactile", "/teleop/command"} <= topics
     items = McapStreamReader(root / records[0]["mcap"]).items()
     events = [(e.kind, e.origin) for e in items if isinstance(e, EpisodeEvent)]
     assert events == [(EpisodeEventKind.STOP, "keyboard")]
+    first = {m.topic: m.data for m in McapStreamReader(root / records[0]["mcap"]).messages()}
+    assert first["/robot/hardware"]["detail"] == "before the first frame"
+    assert first["/teleop/tracking_quality"] == {"ticks": 6}
 
 
 def test_rerecord_discards_and_resume_continues(tmp_path):
