@@ -404,3 +404,57 @@ def test_writer_creates_missing_folders(tmp_path) -> None:
     with McapStreamWriter(path) as w:
         w.write_event(EpisodeEvent(EpisodeEventKind.START, 1.0, 2.0))
     assert [m.topic for m in McapStreamReader(path).messages()] == ["/episode/events"]
+
+
+def test_event_without_origin_decodes_with_an_empty_origin() -> None:
+    from dexteleop.datasets.mcap.tracking_codec import message_to_event
+
+    msg = {k: v for k, v in EVENT_JSON.items() if k != "origin"}
+    assert message_to_event(msg) == EpisodeEvent(EpisodeEventKind.STOP, 13.0, 1700000001.5, "")
+
+
+def test_scan_reads_a_last_record_ending_at_the_end_of_the_file(tmp_path) -> None:
+    good = _message(1, 0, T_FIRST, {"seq": 1})
+    data = _unchunked(_channel(1, "/tracking/head"), good, footer=False)
+    topics, report = _read(tmp_path, data)
+    assert topics == ["/tracking/head"] and report.skipped == []
+
+
+def test_scan_resumes_after_junk_and_counts_every_bad_chunk(tmp_path) -> None:
+    head = _channel(1, "/tracking/head")
+    good = _message(1, 0, T_FIRST, {"seq": 1})
+    topics, report = _read(tmp_path, _unchunked(head, b"\x7f" * 20, good))
+    assert topics == ["/tracking/head"] and len(report.skipped) == 1
+    records = _message(1, 0, T_FIRST, {"seq": 1})
+    bad = _chunk(records, T_FIRST, T_FIRST, crc=zlib.crc32(records) ^ 1)
+    topics, report = _read(tmp_path, _unchunked(head, bad, bad, good))
+    assert topics == ["/tracking/head"] and report.chunks_skipped == 2
+
+
+def test_record_source_polls_with_its_period_and_stops_when_the_replay_ends(tmp_path) -> None:
+    from dexteleop.collector.tracking import TrackingSource
+    from dexteleop.datasets.mcap import record_source
+
+    head = Pose(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+    none = {s: HandFrame.untracked(s) for s in ("left", "right")}
+
+    class _Finite(TrackingSource):
+        def __init__(self) -> None:
+            super().__init__()
+            self.frames = [
+                TrackingFrame(i, i, head, none["left"], none["right"], "xr", i) for i in range(3)
+            ]
+            self.timeouts: list[float | None] = []
+            self.finished = False
+
+        def read(self, timeout_s: float = 0.0) -> TrackingFrame | None:
+            self.timeouts.append(timeout_s)
+            if self.frames:
+                return self.frames.pop(0)
+            self.finished = True
+            return None
+
+    src = _Finite()
+    # duration_s only bounds a wrong loop; the source's end stops it first.
+    assert record_source(src, tmp_path / "r.mcap", duration_s=2.0, poll_s=0.02) == 3
+    assert src.timeouts == [0.02] * 4
