@@ -458,3 +458,24 @@ def test_record_source_polls_with_its_period_and_stops_when_the_replay_ends(tmp_
     # duration_s only bounds a wrong loop; the source's end stops it first.
     assert record_source(src, tmp_path / "r.mcap", duration_s=2.0, poll_s=0.02) == 3
     assert src.timeouts == [0.02] * 4
+
+
+def test_a_file_of_just_the_magic_reads_as_empty_and_truncated(tmp_path) -> None:
+    topics, report = _read(tmp_path, MAGIC)
+    assert topics == [] and report.truncated and report.size_bytes == 8
+
+
+def test_every_message_with_bad_json_is_counted(tmp_path) -> None:
+    head = _channel(1, "/tracking/head")
+    bad = [_record(0x05, struct.pack("<HIQQ", 1, i, T_FIRST, T_FIRST) + b"{nope") for i in (0, 1)]
+    topics, report = _read(tmp_path, _unchunked(head, *bad, _message(1, 2, T_FIRST, {"seq": 1})))
+    assert topics == ["/tracking/head"] and report.messages_skipped == 2
+
+
+def test_writer_compressions_all_read_back(tmp_path) -> None:
+    for comp in ("zstd", "lz4", "none"):
+        path = tmp_path / f"{comp}.mcap"
+        with McapStreamWriter(path, compression=comp) as w:
+            w.write_event(EpisodeEvent(EpisodeEventKind.STOP, 1.0, 2.0, "keyboard"))
+        (event,) = McapStreamReader(path).items()
+        assert event.origin == "keyboard"
