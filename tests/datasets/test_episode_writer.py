@@ -88,6 +88,11 @@ def test_rerecord_discards_and_resume_continues(tmp_path):
     assert not list((root / "raw").glob("*.partial.mcap"))
     _record(w, rng, 3)
     w.save_episode()
+    assert w.fps == 30
+    # An episode MCAP removed from outside meanwhile: discarding still works.
+    _record(w, rng, 1)
+    (root / "raw/episode_000002.partial.mcap").unlink()
+    assert w.discard_episode() == 1
     _record(w, rng, 2)  # unsaved at close: dropped
     w.close()
     ds = LeRobotDataset(REPO, root=root)
