@@ -179,3 +179,303 @@ def test_writer_output_read_by_the_stock_reader_matches_hand_written_json(tmp_pa
     # float64 resolution, ~0.2 us at today's epoch).
     assert abs(got["/tracking/head"][1] - T_FIRST) < 1000
     assert abs(got["/episode/events"][1] - (T_FIRST + 500_000_000)) < 1000
+
+
+# --------------------------------------- survivors of the mutation run (docs/testing.md)
+def _content(record: bytes) -> bytes:
+    return record[9:]  # after the opcode (1 B) and the length (8 B)
+
+
+def test_resync_record_checks_on_handmade_records() -> None:
+    """The checks a rescan uses to resume after damage, on records built from the spec."""
+    channels = {1: object()}  # only the id is looked up
+    validates = McapStreamReader._validates
+    msg = _message(1, 0, T_FIRST, {"seq": 1})
+    assert validates(0x05, _content(msg), channels)
+    assert not validates(0x05, _content(_message(2, 0, T_FIRST, {"seq": 1})), channels)
+    assert not validates(0x05, _content(_message(1, 0, T_FIRST, [1, 2])), channels)
+    assert validates(0x04, _content(_channel(3, "/tracking/head")), channels)
+    assert not validates(0x04, _content(_channel(3, "tracking/head")), channels)
+    records = _message(1, 0, T_FIRST, {"seq": 1})
+    assert validates(0x06, _content(_chunk(records, T_FIRST, T_FIRST)), channels)
+    # A chunk whose CRC field is 0 ("not computed") cannot be told from noise.
+    assert not validates(0x06, _content(_chunk(records, T_FIRST, T_FIRST, crc=0)), channels)
+    assert not validates(0x06, _content(_chunk(records, T_FIRST, T_FIRST, crc=1)), channels)
+    # Data end holds exactly a 4-byte CRC.
+    assert validates(0x0F, struct.pack("<I", 0), channels)
+    assert not validates(0x0F, struct.pack("<IB", 0, 0), channels)
+    assert not validates(0x02, struct.pack("<QQI", 0, 0, 0), channels)  # not resumable
+    # A plausible next record: a known opcode whose length fits in the file.
+    plausible = McapStreamReader._plausible
+    assert plausible(_record(0x0F, b"\0" * 4), 0)
+    assert plausible(b"", 0)  # the end of the file
+    assert not plausible(b"\x7f" + struct.pack("<Q", 0), 0)  # unknown opcode
+    assert not plausible(_record(0x0F, b"\0" * 4)[:-1], 0)  # runs past the end
+    assert not plausible(b"\x0f\0\0", 0)  # not even a header left
+
+
+def test_a_frame_missing_its_head_is_dropped_not_mixed_with_the_next(tmp_path) -> None:
+    t0 = T_FIRST
+    out = _schema(1) + b"".join(_channel(i + 1, t) for i, t in enumerate(TOPICS))
+    # Frame 4 lost its head message; frame 5 is complete.
+    out += _message(2, 0, t0, _hand_json("left", True))
+    out += _message(3, 1, t0, _hand_json("right", False))
+    left5 = _hand_json("left", False) | {"seq": 5}
+    out += _message(1, 2, t0 + 1, HEAD_JSON | {"seq": 5})
+    out += _message(2, 3, t0 + 1, left5)
+    out += _message(3, 4, t0 + 1, _hand_json("right", True) | {"seq": 5})
+    path = tmp_path / "gap.mcap"
+    path.write_bytes(_file(_chunk(out, t0, t0 + 1)))
+    (frame,) = McapStreamReader(path).items()
+    assert frame.seq == 5 and not frame.left.tracked and frame.right.tracked
+
+
+def test_hand_messages_with_integer_values_decode_to_floats() -> None:
+    from dexteleop.datasets.mcap.tracking_codec import message_to_hand
+
+    msg = _hand_json("left", True) | {"orientations_wxyz": [1, 0, 0, 0] * 26}
+    msg |= {"positions": [0] * 78, "radii": [0] * 26}
+    hand = message_to_hand(msg)
+    for a in (hand.joint_positions, hand.joint_quats_wxyz, hand.joint_radii):
+        assert a.dtype == np.float64
+    assert hand.joint_valid.dtype == np.bool_
+
+
+def test_read_report_dict_layout() -> None:
+    from dexteleop.datasets.mcap.mcap_read_report import McapReadReport, SkippedRegion
+
+    report = McapReadReport(
+        size_bytes=100,
+        chunks_read=2,
+        chunks_skipped=1,
+        messages_read=7,
+        messages_skipped=3,
+        messages_expected=12,
+        skipped=[SkippedRegion(40, 20, "chunk CRC mismatch")],
+        summary_read=True,
+        truncated=True,
+    )
+    assert report.to_dict() == {
+        "size_bytes": 100,
+        "chunks_read": 2,
+        "chunks_skipped": 1,
+        "messages_read": 7,
+        "messages_skipped": 3,
+        "messages_expected": 12,
+        "summary_read": True,
+        "truncated": True,
+        "skipped": [[40, 20, "chunk CRC mismatch"]],
+    }
+
+
+def test_seek_before_connect_starts_there(tmp_path) -> None:
+    from dexteleop.datasets.mcap import McapReplaySource
+
+    t0 = T_FIRST
+    out = _schema(1) + b"".join(_channel(i + 1, t) for i, t in enumerate(TOPICS))
+    for k in range(3):  # frames 0, 1, 2 at 0, 1 and 2 s
+        t = t0 + k * 1_000_000_000
+        stamps = {"seq": k, "t_monotonic": 12.5 + k}
+        out += _message(1, 3 * k, t, HEAD_JSON | stamps)
+        out += _message(2, 3 * k + 1, t, _hand_json("left", True) | stamps)
+        out += _message(3, 3 * k + 2, t, _hand_json("right", True) | stamps)
+    path = tmp_path / "three.mcap"
+    path.write_bytes(_file(_chunk(out, t0, t0 + 2_000_000_000)))
+    src = McapReplaySource(path, speed=None)
+    src.seek(1.0)
+    src.connect()
+    assert src.read().seq == 1
+
+
+def test_foxglove_scene_entity_layout() -> None:
+    """A foxglove.SceneUpdate written out by hand from Foxglove's SceneEntity schema."""
+    from dexteleop.datasets.mcap.foxglove_scene import frame_to_scene_update
+
+    positions = np.array([[0.01 * j, 0.0, 0.0] for j in range(26)])
+    valid = np.zeros(26, bool)
+    valid[1:6] = True  # the wrist and the thumb: one full chain
+    radii = np.full(26, 0.01)
+    radii[1] = 0.002  # drawn at the 4 mm minimum
+    quats = np.tile([1.0, 0.0, 0.0, 0.0], (26, 1))
+    left = HandFrame("left", True, positions, quats, valid, radii)
+    head = Pose(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+    frame = TrackingFrame(1.0, 2.0, head, left, HandFrame.untracked("right"), "xr", 0)
+    ts = {"sec": 2, "nsec": 0}
+    blue = {"r": 0.24, "g": 0.55, "b": 1.0, "a": 1.0}
+    upright = {"x": 0, "y": 0, "z": 0, "w": 1}
+    points = [{"x": 0.01 * j, "y": 0.0, "z": 0.0} for j in range(1, 6)]
+    spheres = [
+        {
+            "pose": {"position": p, "orientation": upright},
+            "size": dict.fromkeys("xyz", d),
+            "color": blue,
+        }
+        for p, d in zip(points, [0.008, 0.02, 0.02, 0.02, 0.02], strict=True)
+    ]
+    line = {
+        "type": 0,
+        "pose": {"position": {"x": 0.0, "y": 0.0, "z": 0.0}, "orientation": upright},
+        "thickness": 0.004,
+        "scale_invariant": False,
+        "points": points,
+        "color": blue,
+        "colors": [],
+        "indices": [],
+    }
+    assert frame_to_scene_update(frame, ts) == {
+        "deletions": [{"timestamp": ts, "type": 0, "id": "right_hand"}],
+        "entities": [
+            {
+                "timestamp": ts,
+                "frame_id": "xr",
+                "id": "left_hand",
+                "lifetime": {"sec": 0, "nsec": 0},
+                "frame_locked": False,
+                "metadata": [],
+                "arrows": [],
+                "cubes": [],
+                "spheres": spheres,
+                "cylinders": [],
+                "lines": [line],
+                "triangles": [],
+                "texts": [],
+                "models": [],
+            }
+        ],
+    }
+
+
+def _unchunked(*records: bytes, footer: bool = True) -> bytes:
+    header = _record(0x01, _string("") + _string("handmade"))
+    end = _record(0x02, struct.pack("<QQI", 0, 0, 0)) + MAGIC if footer else b""
+    return MAGIC + header + b"".join(records) + end
+
+
+def _read(tmp_path, data: bytes):
+    path = tmp_path / "damaged.mcap"
+    path.write_bytes(data)
+    reader = McapStreamReader(path)
+    return [m.topic for m in reader.messages()], reader.report
+
+
+def test_scan_resumes_at_the_next_message_after_an_undecodable_record(tmp_path) -> None:
+    head = _channel(1, "/tracking/head")
+    bad = _record(0x05, b"\0\0") + b"\xff\xff\xff"  # too short to be a message, then junk
+    good = _message(1, 0, T_FIRST, {"seq": 1})
+    topics, report = _read(tmp_path, _unchunked(head, bad, good, _record(0x0F, b"\0" * 4)))
+    assert topics == ["/tracking/head"] and report.messages_read == 1
+    assert len(report.skipped) == 1 and report.skipped[0].length == len(bad)
+
+
+def test_scan_skips_to_the_end_when_nothing_follows_an_undecodable_record(tmp_path) -> None:
+    bad = _record(0x05, b"\0\0") + b"\xff\xff\xff"
+    topics, report = _read(tmp_path, _unchunked(_channel(1, "/tracking/head"), bad, footer=False))
+    assert topics == [] and report.skipped[-1].reason.startswith("message: ")
+
+
+def test_scan_reports_what_it_could_not_read(tmp_path) -> None:
+    # Junk with an intact footer after it: skipped, but the file is not truncated.
+    _, report = _read(tmp_path, _unchunked(b"\x7f" * 20))
+    (region,) = report.skipped
+    assert not report.truncated and region.reason.endswith("; nothing after")
+    # A known record that claims to run past the end: truncated.
+    runaway = bytes([0x04]) + struct.pack("<Q", 1 << 40) + _content(_channel(3, "/t"))
+    _, report = _read(tmp_path, _unchunked(runaway))
+    assert report.truncated and "runs past the end" in report.skipped[0].reason
+    # A file that stops inside a record header.
+    _, report = _read(tmp_path, _unchunked(b"\x05\x00", footer=False))
+    assert report.truncated and report.skipped[-1].reason == "truncated record header"
+
+
+def test_read_report_description() -> None:
+    from dexteleop.datasets.mcap.mcap_read_report import McapReadReport, SkippedRegion
+
+    report = McapReadReport(chunks_read=2, messages_read=7, summary_read=True)
+    assert report.describe() == "7 messages read from 2 chunks, 0 chunks skipped"
+    report.skipped = [SkippedRegion(10 * i, 5, "bad") for i in range(8)]
+    text = report.describe()
+    assert text.endswith("; bytes 70..75 (5 B): bad") and "more" not in text
+    report.skipped.append(SkippedRegion(90, 5, "bad"))
+    assert report.describe().endswith("; bytes 70..75 (5 B): bad; ... 1 more")
+
+
+def test_writer_creates_missing_folders(tmp_path) -> None:
+    path = tmp_path / "a" / "b" / "c.mcap"
+    with McapStreamWriter(path) as w:
+        w.write_event(EpisodeEvent(EpisodeEventKind.START, 1.0, 2.0))
+    assert [m.topic for m in McapStreamReader(path).messages()] == ["/episode/events"]
+
+
+def test_event_without_origin_decodes_with_an_empty_origin() -> None:
+    from dexteleop.datasets.mcap.tracking_codec import message_to_event
+
+    msg = {k: v for k, v in EVENT_JSON.items() if k != "origin"}
+    assert message_to_event(msg) == EpisodeEvent(EpisodeEventKind.STOP, 13.0, 1700000001.5, "")
+
+
+def test_scan_reads_a_last_record_ending_at_the_end_of_the_file(tmp_path) -> None:
+    good = _message(1, 0, T_FIRST, {"seq": 1})
+    data = _unchunked(_channel(1, "/tracking/head"), good, footer=False)
+    topics, report = _read(tmp_path, data)
+    assert topics == ["/tracking/head"] and report.skipped == []
+
+
+def test_scan_resumes_after_junk_and_counts_every_bad_chunk(tmp_path) -> None:
+    head = _channel(1, "/tracking/head")
+    good = _message(1, 0, T_FIRST, {"seq": 1})
+    topics, report = _read(tmp_path, _unchunked(head, b"\x7f" * 20, good))
+    assert topics == ["/tracking/head"] and len(report.skipped) == 1
+    records = _message(1, 0, T_FIRST, {"seq": 1})
+    bad = _chunk(records, T_FIRST, T_FIRST, crc=zlib.crc32(records) ^ 1)
+    topics, report = _read(tmp_path, _unchunked(head, bad, bad, good))
+    assert topics == ["/tracking/head"] and report.chunks_skipped == 2
+
+
+def test_record_source_polls_with_its_period_and_stops_when_the_replay_ends(tmp_path) -> None:
+    from dexteleop.collector.tracking import TrackingSource
+    from dexteleop.datasets.mcap import record_source
+
+    head = Pose(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+    none = {s: HandFrame.untracked(s) for s in ("left", "right")}
+
+    class _Finite(TrackingSource):
+        def __init__(self) -> None:
+            super().__init__()
+            self.frames = [
+                TrackingFrame(i, i, head, none["left"], none["right"], "xr", i) for i in range(3)
+            ]
+            self.timeouts: list[float | None] = []
+            self.finished = False
+
+        def read(self, timeout_s: float = 0.0) -> TrackingFrame | None:
+            self.timeouts.append(timeout_s)
+            if self.frames:
+                return self.frames.pop(0)
+            self.finished = True
+            return None
+
+    src = _Finite()
+    # duration_s only bounds a wrong loop; the source's end stops it first.
+    assert record_source(src, tmp_path / "r.mcap", duration_s=2.0, poll_s=0.02) == 3
+    assert src.timeouts == [0.02] * 4
+
+
+def test_a_file_of_just_the_magic_reads_as_empty_and_truncated(tmp_path) -> None:
+    topics, report = _read(tmp_path, MAGIC)
+    assert topics == [] and report.truncated and report.size_bytes == 8
+
+
+def test_every_message_with_bad_json_is_counted(tmp_path) -> None:
+    head = _channel(1, "/tracking/head")
+    bad = [_record(0x05, struct.pack("<HIQQ", 1, i, T_FIRST, T_FIRST) + b"{nope") for i in (0, 1)]
+    topics, report = _read(tmp_path, _unchunked(head, *bad, _message(1, 2, T_FIRST, {"seq": 1})))
+    assert topics == ["/tracking/head"] and report.messages_skipped == 2
+
+
+def test_writer_compressions_all_read_back(tmp_path) -> None:
+    for comp in ("zstd", "lz4", "none"):
+        path = tmp_path / f"{comp}.mcap"
+        with McapStreamWriter(path, compression=comp) as w:
+            w.write_event(EpisodeEvent(EpisodeEventKind.STOP, 1.0, 2.0, "keyboard"))
+        (event,) = McapStreamReader(path).items()
+        assert event.origin == "keyboard"
