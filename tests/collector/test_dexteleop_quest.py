@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from collections import deque
 
 import numpy as np
@@ -11,14 +12,18 @@ from lerobot.teleoperators.utils import make_teleoperator_from_config
 
 from dexteleop.collector import DexTeleopQuest, DexTeleopQuestConfig
 from dexteleop.collector.dexteleop_quest import home_configuration
+from dexteleop.collector.retarget.operator_calibration import OperatorCalibration
 from dexteleop.collector.scripted_task_operator import make_scripted_operator, nominal_layout
 from dexteleop.collector.tracking.coordinate_frames import OperatorToRobotConfig
+from dexteleop.collector.tracking.episode_event import EpisodeEvent, EpisodeEventKind
 from dexteleop.collector.tracking.tracking_frame import TrackingFrame
 from dexteleop.collector.tracking.tracking_source import TrackingSource
+from dexteleop.configs.residual import ResidualConfig
 from dexteleop.datasets.dataset_schema import FORCE_KEYS
 from dexteleop.errors import ConfigError
 from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig
 from dexteleop.robots.dexteleop_bimanual import JOINT_KEYS, rated_joint_velocity
+from dexteleop.robots.models.bimanual_constants import HAND_SLICES
 from dexteleop.robots.models.robot_kinematics import RobotKinematics
 
 
@@ -160,3 +165,147 @@ def test_live_headset_waits_for_the_engage_gesture_by_default() -> None:
     assert DexTeleopQuestConfig(source="quest").engage == "gesture"
     assert DexTeleopQuestConfig(source="scripted").engage == "auto"
     assert DexTeleopQuestConfig(source="quest", engage="key").engage == "key"
+
+
+def test_calibrate_writes_the_operator_calibration_and_recreates_its_folder(tmp_path) -> None:
+    folder = tmp_path / "calibration" / "teleop"
+    teleop = DexTeleopQuest(DexTeleopQuestConfig(id="operator_a", calibration_dir=folder))
+    default_right = teleop.operator_calibration.hand_scale["right"]
+    teleop.operator_calibration.hand_scale["left"] = 0.8
+    # The folder vanished since start-up (a cleaned scratch disk): calibrate makes it again.
+    shutil.rmtree(tmp_path / "calibration")
+    teleop.calibrate()
+    saved = OperatorCalibration.load(folder / "operator_a.json")
+    assert saved.hand_scale == {"left": 0.8, "right": default_right}
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=AttributeError,
+    reason="LeRobot's Teleoperator.__init__ parses <id>.json as motor calibration and "
+    "fails on the operator calibration file before DexTeleopQuest can load it",
+)
+def test_a_saved_operator_calibration_is_loaded_at_start_up(tmp_path) -> None:
+    cfg = DexTeleopQuestConfig(id="operator_a", calibration_dir=tmp_path)
+    teleop = DexTeleopQuest(cfg)
+    teleop.operator_calibration.hand_scale["left"] = 0.8
+    teleop.calibrate()
+    again = DexTeleopQuest(DexTeleopQuestConfig(id="operator_a", calibration_dir=tmp_path))
+    assert again.operator_calibration.hand_scale["left"] == 0.8
+
+
+def test_connect_without_an_episode_streams_the_configured_seed() -> None:
+    def hands(seed_offset: int | None) -> np.ndarray:
+        with DexTeleopQuest(DexTeleopQuestConfig()) as teleop:
+            if seed_offset is not None:
+                teleop.prepare_episode(None, seed_offset=seed_offset)
+            out = []
+            for _ in range(40):
+                teleop.get_action()
+                out.append(teleop.last_step.human_joints.copy())
+        return np.array(out)
+
+    plain = hands(None)
+    # ``scripted.seed + 0`` until an episode asks for another offset.
+    np.testing.assert_allclose(plain, hands(0))
+    assert np.abs(plain - hands(1)).max() > 1e-4
+
+
+def _feedback(q: np.ndarray, tip: str, force: np.ndarray, point: np.ndarray) -> dict:
+    obs = {f"{k}": float(v) for k, v in zip(JOINT_KEYS, q, strict=True)}
+    for key in FORCE_KEYS:
+        obs[key] = 0.0
+        obs[key.replace(".force_", ".contact_")] = 0.0
+    for a, f, p in zip("xyz", force, point, strict=True):
+        obs[f"{tip}.force_{a}"] = float(f)
+        obs[f"{tip}.contact_{a}"] = float(p)
+    return obs
+
+
+def test_the_configured_residual_method_is_the_one_that_runs() -> None:
+    # One fingertip pressed at 3 f_max: the QP residual opens it, "none" passes q_tele on.
+    frames = _scripted_frames(3)
+    dq = {}
+    for method in ("dexteleop", "none"):
+        cfg = DexTeleopQuestConfig(residual=ResidualConfig(method=method))
+        teleop = DexTeleopQuest(cfg, source=_QueueSource(frames))
+        teleop.connect()
+        teleop.get_action()
+        f_max = cfg.residual.f_max
+        q = teleop.last_step.q_final
+        teleop.send_feedback(
+            _feedback(q, "right_index", np.array([0.0, 0.0, 3 * f_max]), np.array([0.5, -0.2, 1.0]))
+        )
+        teleop.get_action()
+        dq[method] = teleop.last_step.dq
+        teleop.disconnect()
+    np.testing.assert_array_equal(dq["none"], 0.0)
+    assert np.abs(dq["dexteleop"]).max() > 1e-4
+
+
+def test_stop_gesture_disengages_and_holds_the_last_command() -> None:
+    frames = _scripted_frames(60)
+    source = _QueueSource(frames)
+    teleop = DexTeleopQuest(DexTeleopQuestConfig(engage="gesture", ramp_time_s=0.0), source=source)
+    teleop.connect()
+    for _ in range(3):
+        teleop.get_action()
+    assert teleop.last_step.engaged is False and teleop.last_step.events == []
+    source._push_event(EpisodeEvent(EpisodeEventKind.START, 0.0, 0.0))
+    teleop.get_action()
+    assert teleop.last_step.engaged is True and teleop.last_step.events == ["start"]
+    moving = [_as_array(teleop.get_action()) for _ in range(20)]
+    assert np.abs(moving[-1] - moving[0]).max() > 1e-3  # following the operator
+    source._push_event(EpisodeEvent(EpisodeEventKind.STOP, 0.0, 0.0))
+    stopped = _as_array(teleop.get_action())
+    step = teleop.last_step
+    # The dataset stores float(engaged): exactly False, and the event is recorded.
+    assert step.engaged is False and step.events == ["stop"]
+    held = np.array([_as_array(teleop.get_action()) for _ in range(20)])
+    teleop.disconnect()
+    np.testing.assert_array_equal(stopped, moving[-1])
+    np.testing.assert_array_equal(held - moving[-1], 0.0)
+
+
+def test_tracking_quality_counts_lost_time_in_control_ticks() -> None:
+    # 10 tracked ticks, then 30 without frames. At 30 Hz with tracking_lost_s = 0.25 a tick
+    # k (t = k / 30 s) still counts as tracked while (k - 10) / 30 <= 0.25, i.e. k <= 17:
+    # 17 tracked ticks, 23 lost ones = 23 / 30 s.
+    frames = _scripted_frames(10)
+    cfg = DexTeleopQuestConfig()
+    assert (cfg.fps, cfg.tracking_lost_s) == (30, 0.25)
+    for episode in (False, True):
+        teleop = DexTeleopQuest(cfg, source=_QueueSource(list(frames)))
+        teleop.connect()
+        if episode:
+            teleop.prepare_episode(None)  # the episode's counters start afresh, same period
+        for _ in range(40):
+            teleop.get_action()
+        quality = teleop.tracking_quality()
+        teleop.disconnect()
+        assert (quality.ticks, quality.tracked_ticks) == (40, 17)
+        assert quality.lost_time_s == pytest.approx(23 / 30, abs=1e-12)
+        assert quality.summary()["tracking_lost_s"] == 0.767
+
+
+def test_hand_speed_limit_counts_the_time_since_that_hands_last_frame() -> None:
+    # The smooth preset caps each finger joint at max_speed * dt, dt the time since the
+    # hand's previous frame. After 20 ticks without tracking the script's right hand has
+    # closed further than one tick's cap (7.5 rad/s / 30 Hz = 0.25 rad): the command
+    # catches up at once (21 ticks' worth allowed), instead of crawling at 0.25 rad per tick.
+    frames = _scripted_frames(62)
+    gap = 20
+    stream = [*frames[:40], *([None] * gap), frames[40 + gap]]
+    cfg = DexTeleopQuestConfig(retarget_preset="dexpilot_pip_smooth", ramp_time_s=0.0)
+    teleop = DexTeleopQuest(cfg, source=_QueueSource(stream))
+    teleop.connect()
+    q_tele = []
+    for _ in stream:
+        teleop.get_action()
+        q_tele.append(teleop.last_step.q_tele.copy())
+    teleop.disconnect()
+    hand = HAND_SLICES["right"]
+    steps = np.abs(np.diff(np.array(q_tele)[:40, hand], axis=0)).max(axis=1)
+    assert steps.max() <= 7.5 / 30 + 1e-9  # while tracked: at most one tick's cap per tick
+    jump = np.abs(q_tele[-1][hand] - q_tele[39][hand]).max()
+    assert 7.5 / 30 + 0.05 < jump <= 7.5 * (gap + 1) / 30

@@ -115,3 +115,13 @@ def test_losing_one_hand_holds_that_side_only(frames) -> None:
     assert np.abs(later[-1, right] - first[right]).max() > 0.02
     assert np.abs(np.diff(later[:, right], axis=0)).max() > 1e-4
     teleop.disconnect()
+
+
+def test_connect_prints_the_page_address_with_the_token(capsys) -> None:
+    # The operator opens this address on the headset; without the token the page is refused.
+    cfg = DexTeleopQuestConfig(source="quest")
+    teleop = _teleop([])
+    out = capsys.readouterr().out
+    teleop.disconnect()
+    assert f":{cfg.quest.https_port}/?token=fake-token" in out
+    assert f"localhost:{cfg.quest.http_port}/?token=fake-token" in out

@@ -14,7 +14,7 @@ import pytest
 from lerobot.cameras.opencv import OpenCVCameraConfig
 
 from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig, SimCameraConfig
-from dexteleop.robots.dexteleop_bimanual import JOINT_KEYS
+from dexteleop.robots.dexteleop_bimanual import JOINT_KEYS, _ask_terminal
 from dexteleop.robots.drivers.backend_factory import make_real_backend
 from dexteleop.robots.drivers.fake_rtde import FakeURController, fake_interfaces
 from dexteleop.robots.drivers.fake_sharpa import FakeSharpaHands
@@ -230,3 +230,33 @@ def test_real_flags_parse_with_lerobot_camera_types() -> None:
     )
     assert type(cfg.real.cameras["head"]).__name__ == "RealSenseCameraConfig"
     assert cfg.dry_run and cfg.safety.min_distance == 0.03
+
+
+@pytest.mark.parametrize(
+    ("typed", "answer"),
+    [
+        ("y", True),
+        ("yes", True),
+        (" Yes \n", True),
+        ("Y", True),
+        ("", False),
+        ("n", False),
+        ("no", False),
+        ("yess", False),
+        ("ye", False),
+    ],
+)
+def test_the_terminal_confirmation_accepts_only_y_or_yes(monkeypatch, typed, answer) -> None:
+    # The default confirmation before moving real arms home: anything but y / yes is no.
+    asked = []
+    monkeypatch.setattr("builtins.input", lambda q: asked.append(q) or typed)
+    assert _ask_terminal("Move home? ") is answer
+    assert asked == ["Move home? "]
+
+
+def test_the_terminal_confirmation_is_no_without_a_terminal(monkeypatch) -> None:
+    def closed(_question: str) -> str:
+        raise EOFError
+
+    monkeypatch.setattr("builtins.input", closed)
+    assert _ask_terminal("Move home? ") is False

@@ -242,6 +242,19 @@ def test_balance_guard_blends_towards_force_tracking_within_the_window():
     assert min(scales) < 1.0  # the guard was exercised
 
 
+def test_a_tick_without_contact_reports_the_full_balance_scale():
+    # Nothing touched: no QP is built, the residual is exactly zero and nothing was
+    # scaled down by the window guard, so the reported fraction is 1 (a float, as the
+    # stats' ``balance_scale < 1`` check expects), not missing.
+    for method in ("dexteleop", "force_tracking"):
+        res = TactileResidual(ResidualConfig(method=method))
+        out = _tick(res, np.zeros((10, 3)))
+        assert out.problem is None and out.solution is None
+        np.testing.assert_array_equal(out.dq, 0.0)
+        assert isinstance(out.balance_scale, float) and out.balance_scale == 1.0
+    assert res.stats.guard_blends == 0 and res.stats.qp_solves == 0
+
+
 def test_nan_inputs_never_reach_the_command():
     res = TactileResidual(ResidualConfig())
     f = np.zeros((10, 3))
