@@ -159,6 +159,9 @@ def test_protective_stop_pauses_commands_and_is_logged_then_clears() -> None:
         lab.arms["left"].protective_stop()
         assert "left_arm: protective_stop" in robot.hardware_fault()
         hands_before = len(lab.hands.hands["left"].calls)
+        # The arm braked 4 mrad short of the last target: while stopped, the action reported
+        # sent is the held command (nothing new goes out), not the braked arm's position.
+        lab.arms["left"].q[0] -= 0.004
         moved = dict(hold)
         moved[JOINT_KEYS[0]] += 0.01
         sent = robot.send_action(moved)
@@ -168,8 +171,12 @@ def test_protective_stop_pauses_commands_and_is_logged_then_clears() -> None:
         assert robot.hardware_fault() is None
         sent = robot.send_action(moved)
         assert sent[JOINT_KEYS[0]] == pytest.approx(moved[JOINT_KEYS[0]])
-        kinds = [r["kind"] for r in robot.drain_hardware_log()]
-        assert kinds == ["fault", "fault_cleared"]
+        log = robot.drain_hardware_log()
+        assert [(r["kind"], r["side"], r["value"]) for r in log] == [
+            ("fault", "both", 0.0),
+            ("fault_cleared", "both", 0.0),
+        ]
+        assert "left_arm: protective_stop" in log[0]["detail"] and log[1]["detail"] == ""
 
 
 def test_dry_run_reads_the_hardware_and_logs_commands_without_sending() -> None:

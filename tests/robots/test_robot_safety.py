@@ -3,7 +3,10 @@ the sim dry run."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+import pytest
 
 from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig
 from dexteleop.robots.dexteleop_bimanual import JOINT_KEYS
@@ -56,7 +59,12 @@ def test_send_action_keeps_the_wrist_in_its_box() -> None:
         wrist = robot.safety.assess(sent).wrist_position["left"]
         assert np.all(wrist >= np.array(box.left_wrist_lower) - 1e-9)
         assert np.all(wrist <= np.array(box.left_wrist_upper) + 1e-9)
-        assert {r["kind"] for r in robot.drain_hardware_log()} == {"workspace"}
+        log = robot.drain_hardware_log()
+        assert {r["kind"] for r in log} == {"workspace"}
+        # Each record keeps the monitor's event: the side, the excess [m] and its explanation.
+        for r in log:
+            assert r["side"] == "left" and r["value"] > 0.0
+            assert "left wrist would be at" in r["detail"] and "left arm held" in r["detail"]
 
 
 def test_sim_dry_run_logs_commands_and_the_sim_holds_still() -> None:
@@ -79,7 +87,12 @@ def test_move_home_ramps_back_through_the_limited_path() -> None:
         for _ in range(30):
             robot.send_action(_action(away))
         assert np.abs(robot.sim.joint_positions() - home).max() > 0.1
+        # At 1 rad/s and 30 Hz the largest joint move d [rad] takes ceil(30 d) ticks of 1/30 s
+        # (simulated time is quantised to 2 ms physics steps).
+        dist = np.abs(robot.sim.joint_positions() - home).max()
+        t0 = robot.sim.time
         assert robot.move_home(speed=1.0)
+        assert robot.sim.time - t0 == pytest.approx(math.ceil(30 * dist) / 30, abs=2e-3)
         for _ in range(15):  # let the position servos settle on the last target
             robot.send_action(_action(home))
         np.testing.assert_allclose(robot.sim.joint_positions()[LEFT_ARM], home[LEFT_ARM], atol=0.01)
