@@ -17,6 +17,7 @@ import dataclasses
 import logging
 import time
 from functools import cached_property
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -78,11 +79,8 @@ class DexTeleopQuest(Teleoperator):
         self.operator_to_robot = OperatorToRobotConfig(
             tuple(config.operator_translation), config.operator_yaw
         )
-        self.operator_calibration = (
-            OperatorCalibration.load(self.calibration_fpath)
-            if self.calibration_fpath.is_file()
-            else OperatorCalibration()
-        )
+        if not hasattr(self, "operator_calibration"):  # no file: _load_calibration not run
+            self.operator_calibration = OperatorCalibration()
         self.source: TrackingSource | None = None
         self.layout: dict[str, NDArray[np.float64]] | None = None
         self._seed_offset = 0
@@ -113,10 +111,18 @@ class DexTeleopQuest(Teleoperator):
     def is_calibrated(self) -> bool:
         return True  # defaults apply without an operator calibration file
 
+    def _load_calibration(self, fpath: Path | None = None) -> None:
+        # LeRobot's base __init__ calls this when <id>.json exists and would read it as motor
+        # calibration; the file holds an operator calibration (hand scale, workspace).
+        self.operator_calibration = OperatorCalibration.load(fpath or self.calibration_fpath)
+
+    def _save_calibration(self, fpath: Path | None = None) -> None:
+        self.operator_calibration.save(fpath or self.calibration_fpath)
+
     def calibrate(self) -> None:
         """Store the current operator calibration as the teleop's calibration file."""
         self.calibration_fpath.parent.mkdir(parents=True, exist_ok=True)
-        self.operator_calibration.save(self.calibration_fpath)
+        self._save_calibration()
 
     def configure(self) -> None:
         """Nothing to configure beyond the config dataclass."""

@@ -179,12 +179,6 @@ def test_calibrate_writes_the_operator_calibration_and_recreates_its_folder(tmp_
     assert saved.hand_scale == {"left": 0.8, "right": default_right}
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AttributeError,
-    reason="LeRobot's Teleoperator.__init__ parses <id>.json as motor calibration and "
-    "fails on the operator calibration file before DexTeleopQuest can load it",
-)
 def test_a_saved_operator_calibration_is_loaded_at_start_up(tmp_path) -> None:
     cfg = DexTeleopQuestConfig(id="operator_a", calibration_dir=tmp_path)
     teleop = DexTeleopQuest(cfg)
