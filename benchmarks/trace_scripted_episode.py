@@ -61,6 +61,7 @@ def main() -> None:
         raise ConfigError(f"--look is {args.look!r}; expected x,y,z [m]")
 
     from dexteleop.collector import DexTeleopQuest, DexTeleopQuestConfig
+    from dexteleop.collector.scripted_task_operator import show_scene
     from dexteleop.configs.residual import residual_preset
     from dexteleop.evaluation.nominal_trajectory import evaluation_robot_config
     from dexteleop.robots import DexTeleopBimanual
@@ -103,6 +104,7 @@ def main() -> None:
             )
         for k in range(ticks):
             teleop.send_feedback(robot.get_observation())
+            show_scene(teleop.source, task, sim.model, sim.data)
             robot.send_action(teleop.get_action())
             t = k / fps
             if renderer is not None and any(abs(t - s) < 0.5 / fps for s in shots):

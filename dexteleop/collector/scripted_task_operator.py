@@ -48,6 +48,20 @@ def script_for_task(task_name: str, layout: Layout, speed: float = 1.0) -> Opera
     )
 
 
+def show_scene(source: object, task: object, model: object, data: object) -> None:
+    """Operator vision: let a scripted operator see the cup and the spoon tip now.
+
+    What a person's eyes give them (where the cup sits in the other hand, where the bowl
+    is); a no-op for sources without ``observe`` or tasks without a cup and spoon tip.
+    """
+    observe = getattr(source, "observe", None)
+    if observe is None or not getattr(task, "name", "").startswith("stir_in_cup"):
+        return
+    state = task.state(model, data)  # type: ignore[attr-defined]
+    cup = state.objects["cup"]
+    observe(cup.pos, cup.rotation()[:, 2], state.points["spoon_tip"])
+
+
 def nominal_layout(task_name: str) -> dict[str, NDArray[np.float64]]:
     """Object keypoints of the task's nominal (un-jittered) start, world [m]."""
     from dexteleop.robots.sim.tasks import make_task

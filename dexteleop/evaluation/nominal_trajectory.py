@@ -126,6 +126,7 @@ def record_scripted(
         max_ticks: stop after this many ticks (short smoke runs).
     """
     from dexteleop.collector import DexTeleopQuest, DexTeleopQuestConfig
+    from dexteleop.collector.scripted_task_operator import show_scene
     from dexteleop.configs.residual import residual_preset
     from dexteleop.robots import DexTeleopBimanual
 
@@ -149,6 +150,8 @@ def record_scripted(
         q = np.empty((ticks, NUM_JOINTS))
         for k in range(ticks):
             teleop.send_feedback(robot.get_observation())
+            # The operator sees the scene (as a person at the robot would).
+            show_scene(source, sim_task, robot.sim.model, robot.sim.data)
             robot.send_action(teleop.get_action())
             q[k] = teleop.last_step.q_tele
         stages = robot.episode_metadata().get("stages", {})

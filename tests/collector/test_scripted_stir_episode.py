@@ -9,10 +9,10 @@ physics. With the operator's imperfections (seed 0) stage 1 is asserted: the lef
 thumb-index-middle side grasp holds the cup lifted off the table; the spoon's tripod grip
 does not yet survive the tracking noise, so stages 2-3 are not, and the cup swings in the
 hand past the stage limit of 0.5 rad (a strict xfail records that defect). A perfect
-operator (dev seed 100, residual off) also puts the spoon in the cup (stage 2; with
-the residual the cup tilts when the spoon dips); its stirring does not
-yet wind the tip about the cup's axis (stage 3 is not asserted). The cup grasp holds,
-lifted, for more than 20 s. Bounded pad forces, the cup never knocked over and nothing
+operator (dev seed 100, residual off) also puts the spoon in the cup (stage 2; stage 3
+in the evaluation's replay is tested in tests/evaluation/test_stir_replay_stirs.py).
+The operator sees the scene (``show_scene``) as the evaluation's recording does.
+The cup grasp holds, lifted, for more than 20 s. Bounded pad forces, the cup never knocked over and nothing
 dropped on the floor hold for any sound run.
 """
 
@@ -24,7 +24,11 @@ import pytest
 from dexteleop.collector import DexTeleopQuest, DexTeleopQuestConfig
 from dexteleop.collector.retarget.arm_ik import ArmIK
 from dexteleop.collector.retarget.hand_frame import R_WRIST_HAND
-from dexteleop.collector.scripted_task_operator import nominal_layout, script_for_task
+from dexteleop.collector.scripted_task_operator import (
+    nominal_layout,
+    script_for_task,
+    show_scene,
+)
 from dexteleop.collector.tracking.scripted.operator_imperfections import OperatorImperfections
 from dexteleop.collector.tracking.scripted.task_scripts import stir_in_cup_script
 from dexteleop.configs.residual import residual_preset
@@ -153,6 +157,7 @@ def _run(seed: int, perfect: bool, hold_s: float = 0.0, method: str = "none"):
         history = []
         for _ in range(round((source.script.duration + 0.5) * FPS)):
             teleop.send_feedback(robot.get_observation())
+            show_scene(source, task, robot.sim.model, robot.sim.data)
             robot.send_action(teleop.get_action())
             history.append(task.state(robot.sim.model, robot.sim.data))
         return task.stages(history), history

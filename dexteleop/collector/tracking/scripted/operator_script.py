@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dexteleop.collector.tracking.scripted.human_hand_model import GraspParams
+from dexteleop.collector.tracking.scripted.tip_servo import TipServo
 from dexteleop.collector.tracking.tracking_frame import Pose
 from dexteleop.errors import ConfigError
 from dexteleop.robots.models.sharpa_wave_constants import SIDES, Side
@@ -68,11 +69,14 @@ class OperatorScript:
             hard people squeeze without feedback depends on the task (the paper's
             no-residual thumb force is 31.6 N on Ball Assembly, 15.6 N on Stir in Cup);
             ``over_closure`` is calibrated on Ball Assembly (scale 1).
+        tip_servo: optional operator vision (see :class:`TipServo`): the operator
+            corrects the spoon hand from the seen cup and spoon tip.
     """
 
     hands: dict[Side, Sequence[HandKeyframe]]
     name: str = "script"
     over_closure_scale: float = 1.0
+    tip_servo: TipServo | None = None
 
     def __post_init__(self) -> None:
         for side, kfs in self.hands.items():

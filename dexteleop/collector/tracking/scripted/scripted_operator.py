@@ -20,6 +20,7 @@ from dexteleop.collector.tracking.hand_joints import NUM_OPENXR_JOINTS
 from dexteleop.collector.tracking.scripted.human_hand_model import HumanHandModel
 from dexteleop.collector.tracking.scripted.operator_imperfections import OperatorImperfections
 from dexteleop.collector.tracking.scripted.operator_script import OperatorScript
+from dexteleop.collector.tracking.scripted.tip_servo import TipServo
 from dexteleop.collector.tracking.tracking_frame import HandFrame, Pose, TrackingFrame
 from dexteleop.collector.tracking.tracking_source import TrackingSource
 from dexteleop.errors import ConfigError
@@ -91,7 +92,23 @@ class ScriptedOperator(TrackingSource):
         self._noise = {s: np.zeros((NUM_OPENXR_JOINTS, 3)) for s in SIDES}
         self._wrist_err = {s: np.zeros(6) for s in SIDES}
         self._pending: TrackingFrame | None = None
+        self._servo_offset = np.zeros(3)
+        self._servo_on = False
+        self._seen: tuple[NDArray, NDArray, NDArray] | None = None
         self._reset_order()
+
+    def observe(self, cup_pos: NDArray, cup_up: NDArray, spoon_tip: NDArray) -> None:
+        """Operator vision: what the operator sees of the scene now (world, m).
+
+        ``cup_pos`` is the cup's base centre, ``cup_up`` its axis (unit), ``spoon_tip``
+        the spoon's bowl centre. Used only by a script with a ``tip_servo``; a script
+        without one (or a run that never calls this) is followed open loop.
+        """
+        self._seen = (
+            np.asarray(cup_pos, float).copy(),
+            np.asarray(cup_up, float).copy(),
+            np.asarray(spoon_tip, float).copy(),
+        )
 
     def _ou(self, x: NDArray, sigma: float | NDArray) -> NDArray:
         """One Ornstein-Uhlenbeck step keeping the stationary std at ``sigma``."""
@@ -111,6 +128,9 @@ class ScriptedOperator(TrackingSource):
         if sample is None:
             return HandFrame.untracked(side)
         wrist, grasp = sample
+        servo = self.script.tip_servo
+        if servo is not None and side == servo.side:
+            wrist = self._servo(servo, side, t, wrist)
         # Over-closure: ramps in with the closure, so an open hand is not affected.
         extra = imp.over_closure * self.script.over_closure_scale * min(1.0, grasp.closure / 0.2)
         grasp = grasp.with_closure(grasp.closure + extra)
@@ -122,6 +142,18 @@ class ScriptedOperator(TrackingSource):
         pos = P @ R.T + wrist.position + e[:3] + self._noise[side] + jitter
         q = quat_multiply(np.broadcast_to(matrix_to_quat(R), Q.shape), Q)
         return HandFrame(side, True, pos, q, np.ones(NUM_OPENXR_JOINTS, bool), radii)
+
+    def _servo(self, servo: TipServo, side: Side, t: float, wrist: Pose) -> Pose:
+        """The scripted wrist shifted by the operator's seen-tip correction."""
+        if self._seen is not None and self.script.label_at(side, t) in servo.labels:
+            self._servo_on = True
+            cup_pos, cup_up, tip = self._seen
+            self._servo_offset = servo.step(
+                self._servo_offset, wrist.position, cup_pos, cup_up, tip, 1.0 / self.rate_hz
+            )
+        if not self._servo_on:
+            return wrist
+        return Pose(wrist.position + self._servo_offset, wrist.quat_wxyz)
 
     def _head(self) -> Pose:
         # Small head sway (about 5 mm), drawn every sample.

@@ -1,8 +1,11 @@
 """Operator scripts for the simulated tasks, built from object poses in the robot world.
 
 Like a person looking at the table, the scripts only use where the objects start (and
-where they should go); they never read the simulator. Positions are in the robot world
-(Z up, X forward, Y left), m; times in s.
+where they should go); they never read the simulator. The one exception is Stir in
+Cup's optional operator vision (``TipServo``): while dipping and stirring, the operator
+corrects the spoon hand from the seen cup and spoon tip, given to the scripted operator
+each tick through ``ScriptedOperator.observe``, as a person's eyes would. Positions
+are in the robot world (Z up, X forward, Y left), m; times in s.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from dexteleop.collector.tracking.scripted.robot_hand_preview import (
     PAD_RADIUS,
     RobotHandPreview,
 )
+from dexteleop.collector.tracking.scripted.tip_servo import TipServo
 from dexteleop.errors import ConfigError
 from dexteleop.robots.models.sharpa_wave_constants import Side
 from dexteleop.spatial import quat_to_matrix
@@ -67,8 +71,11 @@ OPEN = GraspParams(0.0, 0.0, 0.0)
 # above the rim the open hand comes in [m]. Right hand: wrist pitch of the tripod grip
 # [rad], closure added past the pads' first touch of the handle [closure units], how far
 # above the grip point along the spoon axis the open hand arrives [m], how far the spoon
-# is pulled up its axis to clear the stand [m], and the tip's height over the cup's base
-# while stirring [m].
+# is pulled up its axis to clear the stand [m], the wrist pitch while carrying and
+# stirring [rad] (more than at the grip: the spoon leans ~0.5 rad in the tripod, and
+# pitching the hand further uprights it; leaning, the bowl wedged against the wall with
+# the handle on the rim and could not circle), and the tip's height over the cup's base
+# while stirring [m] (half-way up: deeper, a leaning spoon wedges sooner).
 _CUP_GRASP_PITCH = 0.6
 _CUP_PRESHAPE = 0.3
 _CUP_RING_LITTLE = 0.0
@@ -79,7 +86,8 @@ _SPOON_GRASP_PITCH = 0.5
 _SPOON_SQUEEZE = 0.15
 _SPOON_ABOVE = 0.06
 _SPOON_PULL = 0.12
-_STIR_TIP_HEIGHT = 0.035
+_STIR_PITCH = 0.8
+_STIR_TIP_HEIGHT = 0.06
 # Where the cup ends up in the closed left hand relative to where it stood [m]: closing
 # the fingers pushes it back and to the right (perfect operator, dev seed 100: -1.1 cm
 # in X, -1.9 cm in Y); the operator, who sees the cup in the hand, stirs about it there.
@@ -291,6 +299,7 @@ def stir_in_cup_script(
     lift_height: float = 0.03,
     speed: float = 1.0,
     hold_s: float = 0.0,
+    vision: bool = True,
 ) -> OperatorScript:
     """Bimanual stirring: the left hand lifts and holds the cup, the right hand stirs.
 
@@ -301,8 +310,9 @@ def stir_in_cup_script(
     Right hand: a tripod grip of the spoon handle from above (palm down, the thumb pad
     on the handle's back, the index and middle pads on its front, as when picking a
     pencil out of a cup); the spoon is pulled up out of its stand along its axis,
-    carried over the cup, dipped until its tip is near the cup's floor and circled
-    ``loops`` times about the cup's axis, then lifted out over the cup.
+    carried over the cup with the wrist pitched further down (uprighting the spoon),
+    dipped until its tip is half-way down the cup and circled ``loops`` times about the
+    cup's axis, then lifted out over the cup.
 
     Like :func:`ball_assembly_script` this plans the *robot* hand (the hand model at the
     retargeter's ``robot_hand_scale``) rooted at the commanded wrist pose.
@@ -320,6 +330,9 @@ def stir_in_cup_script(
         lift_height: how far the cup is lifted off the table, m.
         speed: >1 moves faster (all phase durations divided by it).
         hold_s: extra time the cup stays lifted after the spoon is out, s.
+        vision: the operator corrects the spoon hand from the seen cup and tip while
+            dipping and stirring (:class:`TipServo`; needs ``ScriptedOperator.observe``
+            each tick); False follows the planned path open loop.
     """
     cup = _vec(cup_position, "cup_position")
     spoon = _vec(spoon_grasp_position, "spoon_grasp_position")
@@ -380,9 +393,18 @@ def stir_in_cup_script(
     out = axis * _SPOON_PULL  # clears the stand with the bowl
     # Grip point positions that put the tip at a height over the (lifted) cup's floor.
     cup_axis = cup + np.asarray(CUP_SETTLE) + np.array([0.0, 0.0, lift_height])
-    tip_at = lambda p: p + axis * tip_to_grasp  # noqa: E731
-    over_cup = tip_at(cup_axis + np.array([0.0, 0.0, cup_height + 0.03]))
     stir_c = cup_axis + np.array([0.0, 0.0, _STIR_TIP_HEIGHT])
+    # Carrying, dipping and stirring the wrist is pitched to _STIR_PITCH; the spoon turns
+    # with the hand (its axis fixed in the grip).
+    qs = wrist_orientation(pitch=_STIR_PITCH)
+    Rs = quat_to_matrix(qs)
+    axis_s = Rs @ Rr.T @ axis
+    over_tip = cup_axis + np.array([0.0, 0.0, cup_height + 0.03])
+
+    def S(p: NDArray) -> tuple[float, float, float]:
+        """Wrist (at the stirring orientation) putting the spoon tip at ``p`` (world, m)."""
+        w = p + axis_s * tip_to_grasp - Rs @ s_centre
+        return (float(w[0]), float(w[1]), float(w[2]))
 
     left_steps = [
         (0.0, rest_position("left"), rest_q, OPEN, "start"),
@@ -402,8 +424,8 @@ def stir_in_cup_script(
         (3.5, R(spoon), qr, tripod, "pinch"),
         (3.8, R(spoon), qr, tripod, "hold"),
         (4.8, R(spoon + out), qr, tripod, "pull out"),
-        (6.6, R(over_cup), qr, tripod, "transport"),
-        (7.4, R(tip_at(stir_c + [loop_radius, 0.0, 0.0])), qr, tripod, "dip"),
+        (6.6, S(over_tip), qs, tripod, "transport"),
+        (7.4, S(stir_c + [loop_radius, 0.0, 0.0]), qs, tripod, "dip"),
     ]
     t = 7.4
     per_loop, n_pts = 1.0, 8
@@ -412,14 +434,27 @@ def stir_in_cup_script(
             a = 2 * np.pi * j / n_pts
             p = stir_c + loop_radius * np.array([np.cos(a), np.sin(a), 0.0])
             t += per_loop / n_pts
-            right_steps.append((t, R(tip_at(p)), qr, tripod, "stir"))
-    right_steps.append((t + 0.8, R(over_cup), qr, tripod, "lift out"))
+            right_steps.append((t, S(p), qs, tripod, "stir"))
+    right_steps.append((t + 0.8, S(over_tip), qs, tripod, "lift out"))
     t_end = t + 0.8 + hold_s
     if hold_s > 0:
-        right_steps.append((t_end, R(over_cup), qr, tripod, "hold"))
+        right_steps.append((t_end, S(over_tip), qs, tripod, "hold"))
     left_steps.append((t_end, L(lifted), ql, cup_grip, "hold"))
     hands: dict[Side, list[HandKeyframe]] = {
         "left": [_kf(tt * d, p, qq, g, lab) for tt, p, qq, g, lab in left_steps],
         "right": [_kf(tt * d, p, qq, g, lab) for tt, p, qq, g, lab in right_steps],
     }
-    return OperatorScript(hands, "stir_in_cup", over_closure_scale=STIR_OVER_CLOSURE_SCALE)
+    # The operator watches the bowl while dipping and stirring (see TipServo): the
+    # planned tip relative to the planned wrist is fixed by the grip.
+    servo = TipServo(
+        "right",
+        ("dip", "stir"),
+        (float(cup_axis[0]), float(cup_axis[1]), float(cup_axis[2])),
+        tuple(float(v) for v in stir_c - np.asarray(S(stir_c))),
+    )
+    return OperatorScript(
+        hands,
+        "stir_in_cup",
+        over_closure_scale=STIR_OVER_CLOSURE_SCALE,
+        tip_servo=servo if vision else None,
+    )

@@ -180,8 +180,13 @@ def test_stir_script_circles_the_robot_spoon_tip_inside_the_cup():
     wrist = human[:, 0]
     centre = 0.5 * (human[:, 1] + 0.5 * (human[:, 2] + human[:, 3]))
     pinch = wrist + 1.2 * (centre - wrist)
-    # The spoon keeps its axis in the hand: the tip is the grip point less that vector.
-    tip_pts = pinch - (grasp - tip)
+    # The spoon keeps its axis in the hand: the tip is the grip point less the grip's
+    # tip-to-grasp vector, turned as the wrist turned since the pinch (the hand pitches
+    # further down to carry and stir, uprighting the spoon).
+    at_pinch = next(f for f in frames if s.label_at("right", f.seq / 30) == "pinch")
+    R_pinch = quat_to_matrix(at_pinch.right.joint_quats_wxyz[0])
+    turned = [quat_to_matrix(f.right.joint_quats_wxyz[0]) @ R_pinch.T for f in stir]
+    tip_pts = pinch - np.array([Rt @ (grasp - tip) for Rt in turned])
     # It winds about the cup (where the cup sits in the closed left hand) once per loop,
     # inside the wall (inner radius 2.6 cm).
     d = tip_pts[:, :2] - (cup[:2] + np.asarray(CUP_SETTLE[:2]))
