@@ -12,8 +12,8 @@ hand past the stage limit of 0.5 rad (a strict xfail records that defect). A per
 operator (dev seed 100, residual off) also puts the spoon in the cup (stage 2; stage 3
 in the evaluation's replay is tested in tests/evaluation/test_stir_replay_stirs.py).
 The operator sees the scene (``show_scene``) as the evaluation's recording does.
-The cup grasp holds, lifted, for more than 20 s. Bounded pad forces, the cup never knocked over and nothing
-dropped on the floor hold for any sound run.
+The cup grasp holds, lifted, for more than 20 s. Bounded pad forces, the cup never
+knocked over and nothing dropped on the floor hold for any sound run.
 """
 
 from __future__ import annotations
