@@ -183,9 +183,9 @@ class RecordLoop:
         )
         if render_s > 0.9 * self.period:
             self._warn_rate(
-                f"rendering {n_cams} cameras takes {1e3 * render_s:.1f} ms per frame, more "
-                f"than the {1e3 * self.period:.1f} ms period at {self.fps} Hz: frames will be "
-                "dropped; use fewer or smaller cameras or a lower --dataset.fps"
+                f"rendering {n_cams} cameras takes {1e3 * render_s:.1f} ms per frame, over "
+                f"90 % of the {1e3 * self.period:.1f} ms period at {self.fps} Hz: ticks will "
+                "be dropped; use fewer or smaller cameras or a lower --dataset.fps"
             )
         cores = os.cpu_count() or 1
         load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
