@@ -21,8 +21,13 @@ from dexteleop.errors import ConfigError
 Layout = Mapping[str, NDArray[np.float64]]
 
 
-def script_for_task(task_name: str, layout: Layout, speed: float = 1.0) -> OperatorScript:
-    """The operator script for ``task_name`` given its object keypoints (world, m)."""
+def script_for_task(
+    task_name: str, layout: Layout, speed: float = 1.0, hold_s: float = 0.0
+) -> OperatorScript:
+    """The operator script for ``task_name`` given its object keypoints (world, m).
+
+    ``hold_s``: Stir in Cup only, extra time [s] the cup stays lifted after the spoon is out.
+    """
     from dexteleop.robots.sim.tasks import make_task
 
     task = make_task(task_name)
@@ -42,6 +47,7 @@ def script_for_task(task_name: str, layout: Layout, speed: float = 1.0) -> Opera
             # One spare turn: the detector counts the tip's angle, which lags the hand.
             loops=preset.loops + 1,
             speed=speed,
+            hold_s=hold_s,
         )
     raise ConfigError(
         f"no operator script for task {task_name!r}; scripted tasks: ball_assembly*, stir_in_cup*"

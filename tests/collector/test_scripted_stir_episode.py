@@ -30,7 +30,6 @@ from dexteleop.collector.scripted_task_operator import (
     show_scene,
 )
 from dexteleop.collector.tracking.scripted.operator_imperfections import OperatorImperfections
-from dexteleop.collector.tracking.scripted.task_scripts import stir_in_cup_script
 from dexteleop.configs.residual import residual_preset
 from dexteleop.configs.tasks import task_preset
 from dexteleop.evaluation.nominal_trajectory import evaluation_robot_config
@@ -142,17 +141,7 @@ def _run(seed: int, perfect: bool, hold_s: float = 0.0, method: str = "none"):
         if perfect:
             source.imperfections = OperatorImperfections.none()
         if hold_s > 0:
-            p = task_preset(TASK)
-            source.script = stir_in_cup_script(
-                layout["cup"],
-                layout["spoon_grasp"],
-                layout["spoon_tip"],
-                cup_radius=p.cup_radius,
-                cup_height=p.cup_height,
-                spoon_handle_radius=p.spoon_handle_radius,
-                loops=p.loops + 1,
-                hold_s=hold_s,
-            )
+            source.script = script_for_task(TASK, layout, hold_s=hold_s)
         source.reset()
         history = []
         for _ in range(round((source.script.duration + 0.5) * FPS)):
