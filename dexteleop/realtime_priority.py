@@ -17,6 +17,11 @@ thread for tens of milliseconds. Both show up as late ticks.
   shortens the interpreter's switch interval: each time the control thread gives up the
   GIL (a MuJoCo step, a pipe write, a sleep) and a helper thread running Python takes it,
   getting it back waits for that interval (5 ms by default, several times a tick).
+  And it limits the native thread pools (OpenBLAS, OpenMP) to one thread: the control
+  tick's linear algebra is small (56-joint QPs, 22-joint Gauss-Newton steps), and a pool
+  thread that the scheduler has parked behind the render worker makes every matrix
+  product wait for it. On a loaded 2-core machine the same tick CPU (11 ms) took 98 ms
+  (p50) of wall with two BLAS threads and 53 ms with one.
 """
 
 from __future__ import annotations
@@ -26,6 +31,8 @@ import logging
 import os
 import sys
 import threading
+
+from threadpoolctl import threadpool_limits
 
 logger = logging.getLogger(__name__)
 
@@ -85,17 +92,23 @@ class RealtimePhase:
 
     ``begin()`` at the start of a phase collects, freezes the survivors (moved to a
     permanent generation that collections no longer scan), raises the generation-2
-    threshold and sets the switch interval; ``end()`` restores both and collects what the
-    phase left. Per-tick garbage is short-lived and is still freed by the young generations
+    threshold, sets the switch interval and limits the native thread pools to
+    ``native_threads``; ``end()`` restores all three and collects what the phase left. Per-tick garbage is short-lived and is still freed by the young generations
     during the phase.
     """
 
-    def __init__(self, switch_interval_s: float = SWITCH_INTERVAL_S) -> None:
+    def __init__(
+        self, switch_interval_s: float = SWITCH_INTERVAL_S, native_threads: int = 1
+    ) -> None:
         if not switch_interval_s > 0:
             raise ValueError(f"switch interval {switch_interval_s} s; expected > 0")
+        if native_threads < 1:
+            raise ValueError(f"native_threads {native_threads}; expected >= 1")
         self.switch_interval_s = switch_interval_s
+        self.native_threads = native_threads
         self._saved: tuple[int, int, int] | None = None
         self._saved_interval = 0.0
+        self._pools: threadpool_limits | None = None
 
     @property
     def active(self) -> bool:
@@ -112,6 +125,7 @@ class RealtimePhase:
         gc.set_threshold(t0, t1, _NO_FULL_COLLECTION)
         self._saved_interval = sys.getswitchinterval()
         sys.setswitchinterval(self.switch_interval_s)
+        self._pools = threadpool_limits(limits=self.native_threads)
 
     def end(self) -> None:
         """Restore the thresholds and collect the phase's leftovers (idempotent)."""
@@ -120,5 +134,8 @@ class RealtimePhase:
             return
         gc.set_threshold(*saved)
         sys.setswitchinterval(self._saved_interval)
+        if self._pools is not None:
+            self._pools.restore_original_limits()
+            self._pools = None
         gc.unfreeze()
         gc.collect()

@@ -39,6 +39,7 @@ from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from dexteleop.datasets.dataset_schema import SCHEMA_VERSION, DatasetSchema
 from dexteleop.datasets.raw_stream_logger import RawStreamLogger
+from dexteleop.datasets.sampled_stats_video_encoder import RecordingDataset
 from dexteleop.datasets.teleop_step import TeleopStep
 from dexteleop.errors import RecordingError
 
@@ -275,7 +276,7 @@ class EpisodeWriter:
                     f"dataset folder {str(self.root)!r} already exists; pass --resume=true to "
                     "continue it or choose another --dataset.root"
                 )
-            self.dataset = LeRobotDataset.create(
+            self.dataset = RecordingDataset.create(
                 repo_id,
                 fps,
                 schema.features,
@@ -432,7 +433,7 @@ class EpisodeWriter:
 
     # ---------------------------------------------------------------- helpers
     def _reopen(self) -> LeRobotDataset:
-        return LeRobotDataset.resume(self.repo_id, root=self.root, **self._opts)
+        return RecordingDataset.resume(self.repo_id, root=self.root, **self._opts)
 
     def _write_journal(self, index: int) -> None:
         backup = self.root / BACKUP_DIR

@@ -144,6 +144,24 @@ def test_realtime_phase_freezes_and_collects_the_phase_leftovers() -> None:
     assert gc.get_freeze_count() <= base and not egc.active
 
 
+def test_realtime_phase_runs_the_native_thread_pools_single_threaded() -> None:
+    import numpy as np  # noqa: F401  (loads OpenBLAS, the pool the control tick uses)
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    with threadpool_limits(limits=2):  # a known starting point on any machine
+        before = {p["filepath"]: p["num_threads"] for p in threadpool_info()}
+        assert any(p["user_api"] == "blas" for p in threadpool_info())
+        phase = RealtimePhase()
+        phase.begin()
+        try:
+            assert all(p["num_threads"] == 1 for p in threadpool_info())
+        finally:
+            phase.end()
+        assert {p["filepath"]: p["num_threads"] for p in threadpool_info()} == before
+    with pytest.raises(ValueError, match="native_threads 0"):
+        RealtimePhase(native_threads=0)
+
+
 def _nice(tid: int) -> int:
     return os.getpriority(os.PRIO_PROCESS, tid)
 
