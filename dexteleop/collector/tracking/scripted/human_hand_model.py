@@ -59,6 +59,8 @@ _PALM_RADIUS = 0.03
 _SPHERE_THUMB = (-0.012, -0.060, -0.065)
 _SPHERE_THUMB_TRAVEL = 0.3
 _THUMB_CACHE: dict[float, tuple[NDArray, NDArray, NDArray]] = {}
+# Hand poses kept per model (each 26 joints: about 1.2 kB).
+_POSE_CACHE_SIZE = 256
 
 
 @dataclass(frozen=True)
@@ -115,6 +117,9 @@ class HumanHandModel:
         self.scale = float(scale)
         self._grid_n = 6
         self._build_thumb_tables()
+        # Poses by (shape, side): a script holds a shape for whole phases (a carry, a stir),
+        # so most samples repeat one; the cached arrays are returned as copies.
+        self._poses: dict[tuple, tuple[NDArray, NDArray, NDArray]] = {}
 
     # -- joint angles ----------------------------------------------------------------
     @staticmethod
@@ -262,6 +267,18 @@ class HumanHandModel:
             ``(positions (26, 3) m, quats_wxyz (26, 4), radii (26,) m)``.
         """
         g = grasp.clipped()
+        key = (g.preshape, g.closure, g.pinch, g.sphere, g.ring_little, side)
+        hit = self._poses.get(key)
+        if hit is None:
+            hit = self._pose(g, side)
+            if len(self._poses) >= _POSE_CACHE_SIZE:
+                self._poses.pop(next(iter(self._poses)))  # the oldest entry
+            self._poses[key] = hit
+        return hit[0].copy(), hit[1].copy(), hit[2].copy()
+
+    def _pose(
+        self, g: GraspParams, side: Side
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         P = np.zeros((NUM_OPENXR_JOINTS, 3))
         Rm = np.zeros((NUM_OPENXR_JOINTS, 3, 3))
         radii = np.zeros(NUM_OPENXR_JOINTS)

@@ -67,6 +67,23 @@ def test_left_hand_mirrors_right():
     assert np.allclose(np.linalg.det(quat_to_matrix(Ql)), 1.0)
 
 
+def test_repeated_shapes_give_the_same_pose_and_callers_cannot_alter_it():
+    model = HumanHandModel()
+    g = GraspParams(0.6, 0.4, 0.2)
+    P0, Q0, r0 = (a.copy() for a in model.compute_joints(g, "right"))
+    P, Q, r = model.compute_joints(g, "right")
+    P += 1.0  # a caller working in place on what it got
+    Q[:] = 0.0
+    r *= 2.0
+    for got, want in zip(model.compute_joints(g, "right"), (P0, Q0, r0), strict=True):
+        np.testing.assert_array_equal(got, want)
+    # Another side or shape is another pose, not the cached one.
+    np.testing.assert_allclose(model.compute_joints(g, "left")[0], P0 * [-1, 1, 1])
+    assert not np.allclose(model.compute_joints(g.with_closure(0.5), "right")[0], P0)
+    with pytest.raises(ConfigError, match="'middle'"):
+        model.compute_joints(g, "middle")
+
+
 def _streams_equal(a, b) -> bool:
     return len(a) == len(b) and all(
         x.seq == y.seq and np.array_equal(x.right.joint_positions, y.right.joint_positions)
