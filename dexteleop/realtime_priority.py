@@ -87,14 +87,15 @@ def lower_process_priority(pid: int, increment: int = HELPER_NICE) -> bool:
 
 
 class RealtimePhase:
-    """Interpreter settings for a control phase: full collections only between phases, and
-    a short GIL switch interval during them.
+    """Interpreter settings for a control phase: full collections only between phases, a
+    short GIL switch interval and single-threaded native thread pools during them.
 
     ``begin()`` at the start of a phase collects, freezes the survivors (moved to a
     permanent generation that collections no longer scan), raises the generation-2
     threshold, sets the switch interval and limits the native thread pools to
-    ``native_threads``; ``end()`` restores all three and collects what the phase left. Per-tick garbage is short-lived and is still freed by the young generations
-    during the phase.
+    ``native_threads``; ``end()`` restores all three and collects what the phase left.
+    Per-tick garbage is short-lived and is still freed by the young generations during
+    the phase.
     """
 
     def __init__(
