@@ -79,6 +79,10 @@ class SampledStatsEncoderThread(threading.Thread):
         container: Any = None
         stream: Any = None
         stats = RunningQuantileStats()
+        # FFmpeg's own log callback (as LeRobot's encoder threads install it): messages go
+        # to stderr filtered by FFmpeg's global level, which ``--verbose`` controls
+        # (datasets.ffmpeg_log), without a trip through Python logging per message.
+        av.logging.restore_default_callback()
         try:
             while True:
                 try:
