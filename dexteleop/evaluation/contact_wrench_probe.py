@@ -85,6 +85,11 @@ class ContactWrenchProbe:
         self._pad_index = {model.geom(g).id: i for i, g in enumerate(TACTILE_PAD_GEOMS)}
         self._part[list(self._pad_index)] = PART_PAD
         self._wrench = np.zeros(6)
+        # Per geom, for filtering the contact list with numpy before the Python loop.
+        self._is_pad = np.zeros(model.ngeom, bool)
+        self._is_pad[list(self._pad_index)] = True
+        self._is_object = np.zeros(model.ngeom, bool)
+        self._is_object[list(self._geom_object)] = True
         assert len(FINGERTIPS) == len(TACTILE_PAD_GEOMS)
 
     def read(self, data: mujoco.MjData) -> ContactWrenches:
@@ -96,18 +101,14 @@ class ContactWrenchProbe:
         normal = np.zeros((len(FINGERTIPS), 3))
         best = np.zeros(len(FINGERTIPS))
         w = self._wrench
-        for c in range(data.ncon):
+        for c in self._relevant_contacts(data):
             con = data.contact[c]
-            if con.exclude != 0:
-                continue
             g1, g2 = int(con.geom1), int(con.geom2)
             pad1, pad2 = self._pad_index.get(g1), self._pad_index.get(g2)
             obj1, obj2 = self._geom_object.get(g1), self._geom_object.get(g2)
             hand_obj = (obj2 is not None and self._hand_geom[g1]) or (
                 obj1 is not None and self._hand_geom[g2]
             )
-            if pad1 is None and pad2 is None and not hand_obj:
-                continue
             mujoco.mj_contactForce(m, data, c, w)
             frame = con.frame.reshape(3, 3)
             # Contact-frame force as exerted by geom1 on geom2; the frame's first row is
@@ -125,3 +126,15 @@ class ContactWrenchProbe:
                     best[pad] = w[0]
                     normal[pad] = sign * frame[0]
         return ContactWrenches(force, torque, normal, parts)
+
+    def _relevant_contacts(self, data: mujoco.MjData) -> list[int]:
+        """Indices, in order, of the active contacts touching a pad or between a hand and
+        an object (the only ones :meth:`read` looks at)."""
+        if data.ncon == 0:
+            return []
+        con = data.contact
+        g1, g2 = con.geom1, con.geom2
+        hand, obj = self._hand_geom, self._is_object
+        keep = self._is_pad[g1] | self._is_pad[g2] | (hand[g1] & obj[g2]) | (obj[g1] & hand[g2])
+        keep &= con.exclude == 0
+        return np.flatnonzero(keep).tolist()

@@ -29,7 +29,6 @@ from dexteleop.evaluation.trial_metrics import (
     normal_tangential,
     trial_metrics,
 )
-from dexteleop.robots.dexteleop_bimanual import JOINT_KEYS
 from dexteleop.robots.models.bimanual_constants import FINGERTIPS, JOINT_NAMES
 from dexteleop.robots.models.sharpa_wave_constants import PALM_BODY, SIDES
 
@@ -143,8 +142,8 @@ class ReplayRunner:
         if cfg.control_rate_hz != float(fps):
             cfg = replace(cfg, control_rate_hz=float(fps))
         residual = TactileResidual(cfg)
-        jacobians = ContactJacobians()
-        detector = task.stage_detector()
+        # Methods without contact Jacobians (none, pd) skip their kinematics.
+        jacobians = ContactJacobians() if residual.method.needs_jacobians else None
 
         T, K = traj.ticks, len(objects)
         forces = np.zeros((T, len(FINGERTIPS), 3))
@@ -159,12 +158,13 @@ class ReplayRunner:
         f, p = robot.read_tactile()
         for k in range(T):
             q_meas = sim.joint_positions()
-            J = jacobians.compute(q_meas, p)
+            J = jacobians.compute(q_meas, p) if jacobians is not None else None
             out = residual.compute(traj.q_tele[k], q_meas, f, p, J)
-            robot.send_action(dict(zip(JOINT_KEYS, out.q_final.tolist(), strict=True)))
-            # Measured after the step: what the tick's command produced.
-            state = task.state(sim.model, sim.data)
-            detector.update(state)
+            # The array form of send_action: the same limits and safety checks.
+            robot.send_joint_array(out.q_final)
+            # Measured after the step: what the tick's command produced (the robot's own
+            # stage tracking read it; the stages come from there too).
+            state = robot.task_state
             gt = probe.read(sim.data)
             # This tick's reading is also the next tick's feedback (one read per tick).
             f, p = robot.read_tactile()
@@ -200,7 +200,7 @@ class ReplayRunner:
             part_force,
         )
         thumbs = [FINGERTIPS.index(t) for t in task_thumbs(spec.task)]
-        result = detector.result()
+        result = robot.stage_result()
         scored = score_stages(result.passed, result.independent)
         primary = sorted(physics.mass)[0]
         row: dict[str, Any] = {

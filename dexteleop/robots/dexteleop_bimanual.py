@@ -108,6 +108,7 @@ class DexTeleopBimanual(Robot):
         self._tactile_rng = np.random.default_rng(config.tactile.seed)
         self._last_tick_wall: float | None = None
         self._stages: Any = None  # incremental stage detector of the simulated task
+        self._task_state: Any = None  # the task state it saw last
         self._last_forces: NDArray[np.float64] | None = None
         self._forces_fresh = False  # a tactile reading was taken since the last command
         self._fault: str | None = None
@@ -354,11 +355,37 @@ class DexTeleopBimanual(Robot):
         fault clears, limits restart from the measured joints.
         """
         self._require_connected()
-        q = self.action_to_array(action)
+        sent = self.send_joint_array(self.action_to_array(action))
+        return dict(zip(JOINT_KEYS, sent.tolist(), strict=True))
+
+    def send_joint_array(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`send_action` for a (56,) target array [rad] in canonical joint order.
+
+        The same limits and safety checks without the per-key dict round trip (the replay
+        evaluation sends every tick this way); returns the targets sent (56,).
+        """
+        self._require_connected()
+        q = np.asarray(q, dtype=float)
+        if q.shape != (NUM_JOINTS,):
+            raise ActionError(f"joint targets have shape {q.shape}; expected ({NUM_JOINTS},)")
+        if not np.isfinite(q).all():
+            bad = [JOINT_KEYS[i] for i in np.flatnonzero(~np.isfinite(q))]
+            raise ActionError(f"action has non-finite values for {bad}; nothing was sent")
         sent = self._send(q)
         if self._stages is not None:
-            self._stages.update(self.sim.task.state(self.sim.model, self.sim.data))
-        return dict(zip(JOINT_KEYS, sent.tolist(), strict=True))
+            self._task_state = self.sim.task.state(self.sim.model, self.sim.data)
+            self._stages.update(self._task_state)
+        return sent
+
+    @property
+    def task_state(self) -> Any:
+        """Simulated task ground truth after the last command (what the stage tracking saw),
+        or None before the first command, on hardware and without a task. Evaluation only."""
+        return self._task_state
+
+    def stage_result(self) -> Any:
+        """Stages the simulated task passed since :meth:`reset` (None without a task)."""
+        return self._stages.result() if self._stages is not None else None
 
     def _send(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Limiter, fault gate, safety checks, backend step; returns the targets sent."""
@@ -441,6 +468,7 @@ class DexTeleopBimanual(Robot):
 
     def _start_stage_tracking(self) -> None:
         task = self.sim.task if self.sim is not None else None
+        self._task_state = None
         self._stages = task.stage_detector() if hasattr(task, "stage_detector") else None
 
     @staticmethod

@@ -81,6 +81,8 @@ class ResidualMethod(ABC):
     """
 
     name: ClassVar[str]
+    # Whether ``compute`` reads the contact Jacobians (callers may pass None otherwise).
+    needs_jacobians: ClassVar[bool] = True
 
     def __init__(self, config: ResidualConfig, limits: JointLimits) -> None:
         self.config = config
@@ -105,6 +107,7 @@ class NoResidual(ResidualMethod):
     """Exact kinematic mapping: ``dq = 0``."""
 
     name = "none"
+    needs_jacobians = False
 
     def compute(self, q_tele, dq_prev, q_cmd_prev, contact, jacobians) -> RawResidual:
         return RawResidual(np.zeros(NUM_JOINTS), None, None)
@@ -120,6 +123,7 @@ class JointPDResidual(ResidualMethod):
     """
 
     name = "pd"
+    needs_jacobians = False
 
     def __init__(self, config: ResidualConfig, limits: JointLimits) -> None:
         super().__init__(config, limits)

@@ -94,15 +94,15 @@ class SimHandDriver:
 
     def tactile(self) -> HandTactile:
         """The simulated pads' forces and contact points in the pad frames."""
-        forces, points, found = self.sim.tactile()
+        forces, points, found = self.sim.tactile(self._tips)
         R = self.sim.data.site_xmat[self._pad_ids].reshape(-1, 3, 3)
         x = self.sim.data.site_xpos[self._pad_ids]
-        f_pad = np.einsum("nji,nj->ni", R, forces[self._tips])
-        p_pad = np.einsum("nji,nj->ni", R, points[self._tips] - x)
-        return HandTactile(f_pad, p_pad, found[self._tips].copy())
+        f_pad = np.einsum("nji,nj->ni", R, forces)
+        p_pad = np.einsum("nji,nj->ni", R, points - x)
+        return HandTactile(f_pad, p_pad, found)
 
 
 def sim_pad_poses(sim: BimanualSim) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """World rotations (10, 3, 3) and positions (10, 3) of the pads, as the simulator has them."""
-    ids = np.array([sim.model.site(s).id for s in TACTILE_PAD_SITES])
-    return sim.data.site_xmat[ids].reshape(-1, 3, 3).copy(), sim.data.site_xpos[ids].copy()
+    # Fancy indexing already copies.
+    return sim.pad_poses()

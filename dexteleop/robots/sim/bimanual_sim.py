@@ -115,21 +115,32 @@ class BimanualSim:
         """Current position targets (56,) [rad]."""
         return self.data.ctrl[self._ctrl_idx].copy()
 
-    def tactile(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    def tactile(
+        self, tips: slice = slice(None)
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
         """Per fingertip: force on the pad (10, 3) [N], contact point (10, 3) [m], in contact (10,).
 
-        Forces and points are in the world frame.
+        Forces and points are in the world frame. ``tips``: only these fingertips (a slice
+        of the canonical order, e.g. one hand's five), so a hand reads just its own pads.
 
         Without contact the force is zero and the point is the pad centre, so the streams
         stay finite and continuous.
         """
-        raw = self.data.sensordata[self._sensor_adr[:, None] + np.arange(TACTILE_SENSOR_DIM)]
+        adr = self._sensor_adr[tips]
+        raw = self.data.sensordata[adr[:, None] + np.arange(TACTILE_SENSOR_DIM)]
         found = raw[:, 0] > 0
         # The sensor reports the force the pad exerts on what it touches; the force acting on
         # the fingertip is the opposite.
         forces = np.where(found[:, None], -raw[:, 1:4], 0.0)
-        points = np.where(found[:, None], raw[:, 4:7], self.data.site_xpos[self._pad_site_ids])
+        points = np.where(
+            found[:, None], raw[:, 4:7], self.data.site_xpos[self._pad_site_ids[tips]]
+        )
         return forces, points, found
+
+    def pad_poses(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """World rotations (10, 3, 3) and positions (10, 3) of the fingertip pad sites."""
+        ids = self._pad_site_ids
+        return self.data.site_xmat[ids].reshape(-1, 3, 3), self.data.site_xpos[ids]
 
     def render(self, camera: str) -> NDArray[np.uint8]:
         """Render one configured camera as an (H, W, 3) uint8 RGB image."""

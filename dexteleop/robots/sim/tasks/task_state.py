@@ -162,6 +162,12 @@ class TaskStateReader:
             for g in geoms:
                 self._owner[model.geom(g).id] = ("fixture", fixture)
         self._points = {name: model.site(site).id for name, site in (points or {}).items()}
+        # Per geom, for filtering the contact list with numpy before the Python loop.
+        self._owned = np.zeros(model.ngeom, bool)
+        self._is_object = np.zeros(model.ngeom, bool)
+        for gid, (kind, _) in self._owner.items():
+            self._owned[gid] = True
+            self._is_object[gid] = kind == "object"
 
     def read(self, data: mujoco.MjData) -> TaskState:
         """The state at ``data`` (after ``mj_forward`` or ``mj_step``)."""
@@ -172,14 +178,10 @@ class TaskStateReader:
         palm = {n: dict.fromkeys(SIDES, False) for n in self._object_body}
         touching: dict[str, set[str]] = {n: set() for n in self._object_body}
         wrench = np.zeros(6)
-        for c in range(data.ncon):
+        for c in self._object_contacts(data):
             con = data.contact[c]
-            if con.exclude != 0:
-                continue
-            a = self._owner.get(int(con.geom1))
-            b = self._owner.get(int(con.geom2))
-            if a is None or b is None:
-                continue
+            a = self._owner[int(con.geom1)]
+            b = self._owner[int(con.geom2)]
             for obj, other in ((a, b), (b, a)):
                 if obj[0] != "object":
                     continue
@@ -213,6 +215,17 @@ class TaskStateReader:
             )
         points = {name: data.site_xpos[sid].copy() for name, sid in self._points.items()}
         return TaskState(time=float(data.time), objects=objects, points=points)
+
+    def _object_contacts(self, data: mujoco.MjData) -> list[int]:
+        """Indices, in order, of the active contacts between two owned geoms, at least one
+        of them an object's (the only ones :meth:`read` looks at)."""
+        if data.ncon == 0:
+            return []
+        con = data.contact
+        g1, g2 = con.geom1, con.geom2
+        keep = (con.exclude == 0) & self._owned[g1] & self._owned[g2]
+        keep &= self._is_object[g1] | self._is_object[g2]
+        return np.flatnonzero(keep).tolist()
 
 
 def _hand_body_roles(model: mujoco.MjModel) -> dict[int, tuple[str, object]]:
