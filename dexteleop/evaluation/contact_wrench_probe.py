@@ -119,8 +119,14 @@ class ContactWrenchProbe:
                 assert obj is not None
                 parts[obj][self._part[g1 if obj2 is not None else g2]] += w[0]
                 force[obj] += f_obj
-                com = data.xipos[self._object_body[obj]]
-                torque[obj] += np.cross(con.pos - com, f_obj)
+                r = con.pos - data.xipos[self._object_body[obj]]
+                # r x f_obj written out: np.cross's own products and differences, in a
+                # fraction of its call overhead.
+                torque[obj] += (
+                    r[1] * f_obj[2] - r[2] * f_obj[1],
+                    r[2] * f_obj[0] - r[0] * f_obj[2],
+                    r[0] * f_obj[1] - r[1] * f_obj[0],
+                )
             for pad, sign in ((pad1, -1.0), (pad2, 1.0)):
                 if pad is not None and w[0] > best[pad]:
                     best[pad] = w[0]

@@ -37,13 +37,16 @@ COMMAND_TOPIC = "/teleop/command"
 EVAL_MAX_FINGERTIP_FORCE_N = 1e3
 
 
-def evaluation_robot_config(task: str, fps: int) -> Any:
-    """The simulated robot the evaluation records and replays on (no cameras, no force hold)."""
+def evaluation_robot_config(task: str, fps: int, physics_jacobian: str = "auto") -> Any:
+    """The simulated robot the evaluation records and replays on (no cameras, no force hold;
+    ``physics_jacobian``: MuJoCo's Jacobian layout, see ``DexTeleopBimanualConfig``)."""
     from dexteleop.robots import DexTeleopBimanualConfig
     from dexteleop.robots.safety.safety_config import SafetyConfig
 
     safety = SafetyConfig(max_fingertip_force=EVAL_MAX_FINGERTIP_FORCE_N)
-    return DexTeleopBimanualConfig(cameras={}, task=task, fps=fps, safety=safety)
+    return DexTeleopBimanualConfig(
+        cameras={}, task=task, fps=fps, safety=safety, physics_jacobian=physics_jacobian
+    )
 
 
 @dataclass

@@ -50,6 +50,12 @@ def task_thumbs(task: str) -> tuple[str, ...]:
 
 DEFAULT_WINDOW = ForceWindow(0.2, 2.5, 8.0)
 
+# MuJoCo's constraint Jacobian layout of the replay: dense, the same equations as the
+# sparse layout that ``auto`` picks for this 62-68 DoF scene, in a different floating-point
+# order, and about 10 % less CPU per step (benchmarks/bench_replay_cpu.py). The recording
+# keeps ``auto``.
+REPLAY_JACOBIAN = "dense"
+
 
 @dataclass(frozen=True)
 class TrialSpec:
@@ -111,7 +117,7 @@ class ReplayRunner:
         if robot is None or robot.config.fps != fps:
             from dexteleop.robots import DexTeleopBimanual
 
-            robot = DexTeleopBimanual(evaluation_robot_config(task, fps))
+            robot = DexTeleopBimanual(evaluation_robot_config(task, fps, REPLAY_JACOBIAN))
             robot.connect()
             self._robots[task] = robot
         return robot
@@ -155,9 +161,9 @@ class ReplayRunner:
         hand_torque = np.zeros((T, K, 3))
         part_force = np.zeros((T, K, 3))
         in_palm = np.full((T, K, 3), np.nan)
-        f, p = robot.read_tactile()
+        q_meas = sim.joint_positions()
+        f, p = robot.read_tactile(q_meas)
         for k in range(T):
-            q_meas = sim.joint_positions()
             J = jacobians.compute(q_meas, p) if jacobians is not None else None
             out = residual.compute(traj.q_tele[k], q_meas, f, p, J)
             # The array form of send_action: the same limits and safety checks.
@@ -167,7 +173,8 @@ class ReplayRunner:
             state = robot.task_state
             gt = probe.read(sim.data)
             # This tick's reading is also the next tick's feedback (one read per tick).
-            f, p = robot.read_tactile()
+            q_meas = sim.joint_positions()
+            f, p = robot.read_tactile(q_meas)
             forces[k] = f
             normals[k] = gt.pad_normal
             dq[k] = out.dq

@@ -17,6 +17,9 @@ MAX_CAMERA_SIZE = 4096
 
 BACKENDS = ("sim", "real")
 HAND_MODELS = ("builtin", "vendor")
+# MuJoCo's constraint Jacobian layout (``auto``: sparse from 60 DoF on). The same physics
+# either way, only the floating-point order differs; dense is faster at this robot's size.
+PHYSICS_JACOBIANS = ("auto", "dense", "sparse")
 
 
 @dataclass
@@ -66,6 +69,9 @@ class DexTeleopBimanualConfig(RobotConfig):
         assets_dir: folder holding ``sharpa_wave/`` vendor files; defaults to the
             ``DEXTELEOP_ASSETS_DIR`` environment variable.
         physics_timestep: MuJoCo step [s].
+        physics_jacobian: MuJoCo's constraint Jacobian layout, one of ``auto``, ``dense``,
+            ``sparse`` (the same equations; rounding and speed differ: dense is about 10 %
+            faster per step than auto's sparse choice for this 62-68 DoF scene).
         realtime: sleep so that simulated time tracks wall time (off: as fast as possible;
             the record loop paces ticks itself).
         safety: workspace, arm-arm distance and fingertip-force checks of every command.
@@ -83,6 +89,7 @@ class DexTeleopBimanualConfig(RobotConfig):
     hand_model: str = "builtin"
     assets_dir: Path | None = None
     physics_timestep: float = 0.002
+    physics_jacobian: str = "auto"
     realtime: bool = False
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     dry_run: bool = False
@@ -105,6 +112,11 @@ class DexTeleopBimanualConfig(RobotConfig):
         if not 0.0 < self.physics_timestep <= 0.01:
             raise ConfigError(
                 f"robot.physics_timestep={self.physics_timestep}; expected (0, 0.01] s"
+            )
+        if self.physics_jacobian not in PHYSICS_JACOBIANS:
+            raise ConfigError(
+                f"robot.physics_jacobian={self.physics_jacobian!r}; expected one of "
+                f"{PHYSICS_JACOBIANS}"
             )
         unknown = sorted(set(self.cameras) - set(CAMERA_NAMES))
         if unknown:

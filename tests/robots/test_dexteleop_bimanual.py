@@ -261,3 +261,66 @@ def test_episode_metadata_records_trial_physics_and_stages() -> None:
     assert set(meta["stages"]["stages"]) == {"grasped_lifted", "transported", "placed"}
     assert meta["stages"]["success"] is False  # nobody grasped the ball
     json.dumps(meta)  # goes into the dataset's episode metadata as JSON
+
+
+def test_send_joint_array_is_send_action_without_the_dict() -> None:
+    """The array path (the replay's) sends what the dict path sends and tracks the stages."""
+    with (
+        DexTeleopBimanual(_config(task="ball_assembly")) as a,
+        DexTeleopBimanual(_config(task="ball_assembly")) as b,
+    ):
+        q = a.sim.joint_positions()
+        q[JOINT_NAMES.index("right_index_PIP")] = 10.0  # clamped to the limit and the slew
+        q[JOINT_NAMES.index("left_elbow")] -= 1.0
+        detector = a.sim.task.stage_detector()
+        assert a.task_state is None
+        for _ in range(3):
+            sent_dict = a.send_action(dict(zip(JOINT_KEYS, q.tolist(), strict=True)))
+            sent = b.send_joint_array(q)
+            np.testing.assert_array_equal(sent, [sent_dict[k] for k in JOINT_KEYS])
+            np.testing.assert_array_equal(b.sim.data.qpos, a.sim.data.qpos)
+            # The state the stage tracking saw is the one after this command's step.
+            state = b.task_state
+            assert state.time == pytest.approx(b.sim.time)
+            ball = b.sim.model.body(b.sim.task.object_bodies()["ball"]).id
+            np.testing.assert_array_equal(state.objects["ball"].pos, b.sim.data.xpos[ball])
+            detector.update(b.sim.task.state(b.sim.model, b.sim.data))
+        assert b.stage_result().as_dict() == detector.result().as_dict()
+        b.reset()
+        assert b.task_state is None
+
+
+@pytest.mark.parametrize(
+    ("q", "message"),
+    [
+        (np.zeros(55), r"shape \(55,\); expected \(56,\)"),
+        (np.where(np.arange(56) == 3, np.nan, 0.0), f"non-finite values for \\['{JOINT_KEYS[3]}"),
+    ],
+)
+def test_send_joint_array_rejects_bad_targets(robot, q, message) -> None:
+    before = robot.sim.joint_targets()
+    with pytest.raises(ActionError, match=message):
+        robot.send_joint_array(q)
+    np.testing.assert_array_equal(robot.sim.joint_targets(), before)
+
+
+def test_physics_jacobian_sets_the_layout_and_bad_values_are_rejected() -> None:
+    with pytest.raises(ConfigError, match="physics_jacobian='banded'"):
+        DexTeleopBimanualConfig(physics_jacobian="banded")
+    with DexTeleopBimanual(_config(physics_jacobian="dense")) as r:
+        assert r.sim.model.opt.jacobian == mujoco.mjtJacobian.mjJAC_DENSE
+    with DexTeleopBimanual(_config()) as r:
+        assert r.sim.model.opt.jacobian == mujoco.mjtJacobian.mjJAC_AUTO
+
+
+def test_one_hands_tactile_is_its_part_of_both_hands() -> None:
+    with DexTeleopBimanual(_config(task="ball_assembly")) as r:
+        hold = r.sim.joint_positions()
+        for _ in range(5):
+            r.send_joint_array(hold)
+        forces, points, found = r.sim.tactile()
+        for tips in (slice(0, 5), slice(5, 10)):
+            f, p, c = r.sim.tactile(tips)
+            np.testing.assert_array_equal(f, forces[tips])
+            np.testing.assert_array_equal(p, points[tips])
+            np.testing.assert_array_equal(c, found[tips])

@@ -2,16 +2,25 @@
 
 from __future__ import annotations
 
+import mujoco
+
 from dexteleop.robots.config_dexteleop_bimanual import DexTeleopBimanualConfig
 from dexteleop.robots.models.bimanual_scene import build_bimanual_spec
 from dexteleop.robots.sim.bimanual_sim import BimanualSim
 from dexteleop.robots.sim.sim_task import SimTask
+
+_JACOBIANS = {
+    "auto": mujoco.mjtJacobian.mjJAC_AUTO,
+    "dense": mujoco.mjtJacobian.mjJAC_DENSE,
+    "sparse": mujoco.mjtJacobian.mjJAC_SPARSE,
+}
 
 
 def make_bimanual_sim(config: DexTeleopBimanualConfig, task: SimTask | None = None) -> BimanualSim:
     """Compile the scene for ``config`` with ``task`` (or ``config.task``) into a simulation."""
     spec = build_bimanual_spec()
     spec.option.timestep = config.physics_timestep
+    spec.option.jacobian = _JACOBIANS[config.physics_jacobian]
     if task is not None:
         task.add_to_spec(spec)
     elif config.task is not None:

@@ -36,3 +36,25 @@ def test_paper_preset_is_the_literal_formulation():
     assert residual_preset("paper", f_max=6.0).f_max == 6.0
     with pytest.raises(ConfigError, match=r"valid: .*paper"):
         residual_preset("nope")
+
+
+@pytest.mark.parametrize("name", ["none", "pd", "force_tracking", "dexteleop"])
+def test_needs_jacobians_says_whether_the_method_reads_them(name):
+    """Methods that declare no Jacobian need give the same residual without them (the
+    replay then skips their kinematics); the QP methods refuse to run without them."""
+    rng = np.random.default_rng(1)
+    J = 0.05 * rng.standard_normal((10, 3, 56))
+    f = np.zeros((10, 3))
+    f[5], f[6] = [0.0, 0.0, 12.0], [0.0, 0.0, -9.0]  # in contact, above f_max
+    p = rng.uniform(-0.05, 0.05, (10, 3))
+    with_j, without_j = TactileResidual(residual_preset(name)), TactileResidual(residual_preset(name))
+    expected = name in ("force_tracking", "dexteleop")
+    assert with_j.method.needs_jacobians is expected
+    a = with_j.compute(Q, Q, f, p, J)
+    if expected:
+        with pytest.raises(ConfigError, match="needs contact Jacobians"):
+            without_j.compute(Q, Q, f, p, None)
+        assert np.abs(a.dq).max() > 0.0
+    else:
+        b = without_j.compute(Q, Q, f, p, None)
+        np.testing.assert_array_equal(a.q_final, b.q_final)
