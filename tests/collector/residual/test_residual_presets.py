@@ -47,7 +47,8 @@ def test_needs_jacobians_says_whether_the_method_reads_them(name):
     f = np.zeros((10, 3))
     f[5], f[6] = [0.0, 0.0, 12.0], [0.0, 0.0, -9.0]  # in contact, above f_max
     p = rng.uniform(-0.05, 0.05, (10, 3))
-    with_j, without_j = TactileResidual(residual_preset(name)), TactileResidual(residual_preset(name))
+    with_j = TactileResidual(residual_preset(name))
+    without_j = TactileResidual(residual_preset(name))
     expected = name in ("force_tracking", "dexteleop")
     assert with_j.method.needs_jacobians is expected
     a = with_j.compute(Q, Q, f, p, J)
