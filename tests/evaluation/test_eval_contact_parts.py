@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
 from dexteleop.evaluation.contact_wrench_probe import (
     PART_PAD,
     PART_PALM,
@@ -32,10 +37,52 @@ def test_hand_geoms_are_sorted_by_the_part_that_carries_the_force() -> None:
         robot.disconnect()
 
 
-def test_numpy_contact_filters_keep_exactly_the_contacts_the_loops_used(short_trajectory) -> None:
+def _loop_filters(probe, reader, g1s, g2s, excludes):
+    """The per-contact conditions of the probe's and the reader's loops, contact by contact."""
+    pads, objects = set(probe._pad_index), set(probe._geom_object)
+    want_probe, want_reader = [], []
+    for c, (g1, g2, ex) in enumerate(zip(g1s, g2s, excludes, strict=True)):
+        g1, g2 = int(g1), int(g2)
+        if ex != 0:
+            continue
+        hand_obj = (g2 in objects and probe._hand_geom[g1]) or (
+            g1 in objects and probe._hand_geom[g2]
+        )
+        if g1 in pads or g2 in pads or hand_obj:
+            want_probe.append(c)
+        a, b = reader._owner.get(g1), reader._owner.get(g2)
+        if a is not None and b is not None and "object" in (a[0], b[0]):
+            want_reader.append(c)
+    return want_probe, want_reader
+
+
+@pytest.mark.parametrize("task", ["ball_assembly", "stir_in_cup"])
+def test_numpy_contact_filters_match_the_loops_on_every_geom_pair(task) -> None:
     """The probe and the task-state reader pre-filter MuJoCo's contact list with numpy;
-    over a replay that touches the ball they keep exactly the contacts, in order, that a
-    plain loop over every contact with the per-contact conditions keeps."""
+    on a contact list holding every geom pair both ways, excluded or not, they keep
+    exactly the contacts, in order, that the per-contact conditions keep."""
+    robot = DexTeleopBimanual(evaluation_robot_config(task, 30))
+    robot.connect()
+    try:
+        model, task_obj = robot.sim.model, robot.sim.task
+        probe = ContactWrenchProbe(model, task_obj.object_bodies())
+        reader = task_obj._reader(model)
+        g1, g2 = (a.ravel() for a in np.meshgrid(np.arange(model.ngeom), np.arange(model.ngeom)))
+        g1, g2 = np.r_[g1, g1], np.r_[g2, g2]
+        exclude = np.r_[np.zeros(g1.size // 2, int), np.ones(g1.size // 2, int)]
+        data = SimpleNamespace(
+            ncon=g1.size, contact=SimpleNamespace(geom1=g1, geom2=g2, exclude=exclude)
+        )
+        want_probe, want_reader = _loop_filters(probe, reader, g1, g2, exclude)
+        assert probe._relevant_contacts(data) == want_probe
+        assert reader._object_contacts(data) == want_reader
+        assert 0 < len(want_reader) < len(want_probe) < g1.size // 2
+    finally:
+        robot.disconnect()
+
+
+def test_numpy_contact_filters_match_the_loops_in_a_replay(short_trajectory) -> None:
+    """The same on MuJoCo's own contact lists over a replay that touches the ball."""
     from dexteleop.evaluation.nominal_trajectory import NominalTrajectory
 
     traj = NominalTrajectory.load_npz(short_trajectory)
@@ -45,30 +92,17 @@ def test_numpy_contact_filters_keep_exactly_the_contacts_the_loops_used(short_tr
         model, data, task = robot.sim.model, robot.sim.data, robot.sim.task
         probe = ContactWrenchProbe(model, task.object_bodies())
         reader = task._reader(model)
-        pads = set(probe._pad_index)
-        objects = set(probe._geom_object)
         robot.reset()
-        kept = dropped = 0
+        kept = 0
         for q in traj.q_tele:
             robot.send_joint_array(q)
-            want_probe, want_reader = [], []
-            for c in range(data.ncon):
-                con = data.contact[c]
-                g1, g2 = int(con.geom1), int(con.geom2)
-                if con.exclude != 0:
-                    continue
-                hand_obj = (g2 in objects and probe._hand_geom[g1]) or (
-                    g1 in objects and probe._hand_geom[g2]
-                )
-                if g1 in pads or g2 in pads or hand_obj:
-                    want_probe.append(c)
-                a, b = reader._owner.get(g1), reader._owner.get(g2)
-                if a is not None and b is not None and "object" in (a[0], b[0]):
-                    want_reader.append(c)
+            con = data.contact
+            want_probe, want_reader = _loop_filters(
+                probe, reader, con.geom1, con.geom2, con.exclude
+            )
             assert probe._relevant_contacts(data) == want_probe
             assert reader._object_contacts(data) == want_reader
             kept += len(want_probe) + len(want_reader)
-            dropped += 2 * data.ncon - len(want_probe) - len(want_reader)
-        assert kept > 0 and dropped > 0  # both filters had something to keep and to drop
+        assert kept > 0
     finally:
         robot.disconnect()

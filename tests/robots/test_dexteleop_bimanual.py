@@ -274,7 +274,10 @@ def test_send_joint_array_is_send_action_without_the_dict() -> None:
         q[JOINT_NAMES.index("left_elbow")] -= 1.0
         detector = a.sim.task.stage_detector()
         assert a.task_state is None
-        for _ in range(3):
+        seen = []  # the states b's stage tracking is updated with
+        update = b._stages.update
+        b._stages.update = lambda state: (seen.append(state), update(state))[1]
+        for k in range(3):
             sent_dict = a.send_action(dict(zip(JOINT_KEYS, q.tolist(), strict=True)))
             sent = b.send_joint_array(q)
             np.testing.assert_array_equal(sent, [sent_dict[k] for k in JOINT_KEYS])
@@ -284,6 +287,7 @@ def test_send_joint_array_is_send_action_without_the_dict() -> None:
             assert state.time == pytest.approx(b.sim.time)
             ball = b.sim.model.body(b.sim.task.object_bodies()["ball"]).id
             np.testing.assert_array_equal(state.objects["ball"].pos, b.sim.data.xpos[ball])
+            assert len(seen) == k + 1 and seen[-1] is state
             detector.update(b.sim.task.state(b.sim.model, b.sim.data))
         assert b.stage_result().as_dict() == detector.result().as_dict()
         b.reset()
