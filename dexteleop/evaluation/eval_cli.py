@@ -42,7 +42,7 @@ from dexteleop.evaluation.nominal_trajectory import (
     load_trajectory,
     record_scripted,
 )
-from dexteleop.evaluation.replay_runner import TrialSpec
+from dexteleop.evaluation.replay_runner import REPLAY_JACOBIAN, TrialSpec
 from dexteleop.evaluation.results_store import ResultsStore, row_key
 from dexteleop.evaluation.trial_executors import EXECUTORS, run_trials
 from dexteleop.evaluation.trial_metrics import ForceWindow
@@ -218,6 +218,8 @@ class Evaluation:
             "tail_s": a.tail_s,
             "max_ticks": a.max_ticks,
             "fps": a.fps,
+            # The replay's MuJoCo Jacobian layout (a resume must not mix layouts).
+            "replay_jacobian": REPLAY_JACOBIAN,
         }
 
     def _check_out(self) -> None:
