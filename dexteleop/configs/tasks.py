@@ -217,6 +217,25 @@ class StirInCupPreset:
 
 TaskPreset = BallAssemblyPreset | StirInCupPreset
 
+# Ball contact variants for the balance-term study (docs/method.md, "Can the sim show a
+# destabilising torque"). The default ball resists spinning about a contact normal with
+# 0.003 m x normal force and rolling with 0.001 m x normal force, a ~1 cm-radius contact
+# patch. A fingertip pad pressed on a 7 cm ball at 2.5-8 N makes a patch of about 4 mm
+# radius; with Hertz-like pressure the largest torsional moment is (3 pi / 16) mu N a =
+# 0.59 x 0.5 x 4 mm ~ 1.2 mm x N, and a lossy silicone pad's rolling-resistance lever is a
+# fraction (~0.05-0.1) of that patch, ~0.2 mm. ``_LOW_SPIN`` uses those physical values;
+# ``_POINT`` (condim 3) removes torsional and rolling resistance entirely, the bounding
+# case in which only sliding friction holds the ball against a torque.
+_LOW_SPIN_BALL_CONTACT = ObjectContact(torsional=0.0012, rolling=0.0002)
+_POINT_BALL_CONTACT = ObjectContact(condim=3, torsional=0.0, rolling=0.0)
+
+
+def _ball_contact_variant(name: str, contact: ObjectContact) -> BallAssemblyPreset:
+    """Ball Assembly with the default physics ranges and another ball contact model."""
+    base = BallAssemblyPreset()
+    return replace(base, name=name, ball=replace(base.ball, contact=contact))
+
+
 TASK_PRESETS: dict[str, TaskPreset] = {
     "ball_assembly": BallAssemblyPreset(),
     "stir_in_cup": StirInCupPreset(),
@@ -229,6 +248,13 @@ TASK_PRESETS: dict[str, TaskPreset] = {
             friction=ParamRange(0.5, 0.5, 0.5),
             contact=ObjectContact(torsional=0.003, rolling=0.001),
         ),
+    ),
+    # The ball's contact model varied, physics ranges unchanged (comment above).
+    "ball_assembly_low_spin": _ball_contact_variant(
+        "ball_assembly_low_spin", _LOW_SPIN_BALL_CONTACT
+    ),
+    "ball_assembly_point_contact": _ball_contact_variant(
+        "ball_assembly_point_contact", _POINT_BALL_CONTACT
     ),
 }
 

@@ -33,6 +33,17 @@ class OperatorImperfections:
             34.5 +- 21.8 N at 4.0, the closest; frozen at 4.0 before any method was
             evaluated. The closure saturates at a fist (1), so above ~0.5 a larger value
             only closes the hand sooner: the squeeze snaps shut halfway into the close.
+        finger_bias_m: mean 3D size of a slowly varying offset per finger, m (0: off, the
+            default). Headset hand tracking fits a hand model to partly occluded fingers;
+            in a grasp the object and the other fingers hide a finger for seconds and its
+            estimate stays off by about a centimetre in one direction, differently per
+            finger. Unlike ``fingertip_noise_m`` (0.25 s) the offset lasts
+            ``finger_bias_time_constant_s``, so one finger pushes harder or off-axis than
+            the opposing ones for seconds: an unbalanced grasp. Drawn from its own
+            generator (seeded from the operator seed), so switching it on leaves every other
+            error of the stream unchanged; it grows from the knuckle to the tip like the
+            tracking error.
+        finger_bias_time_constant_s: correlation time of ``finger_bias_m``, s.
     """
 
     fingertip_noise_m: float = 0.01
@@ -44,6 +55,8 @@ class OperatorImperfections:
     drop_mean_frames: float = 3.0
     latency_s: float = 0.045
     over_closure: float = 4.0
+    finger_bias_m: float = 0.0
+    finger_bias_time_constant_s: float = 3.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -53,12 +66,18 @@ class OperatorImperfections:
             "jitter_m",
             "latency_s",
             "over_closure",
+            "finger_bias_m",
         ):
             v = getattr(self, name)
             if not (v >= 0.0):
                 raise ConfigError(f"{name} is {v!r}; expected a number >= 0")
         if not 0.0 <= self.drop_probability < 1.0:
             raise ConfigError(f"drop_probability is {self.drop_probability!r}; expected [0, 1)")
+        if not self.finger_bias_time_constant_s > 0:
+            raise ConfigError(
+                f"finger_bias_time_constant_s is {self.finger_bias_time_constant_s!r}; "
+                "expected > 0 s"
+            )
         if not self.noise_time_constant_s > 0 or not self.drop_mean_frames >= 1:
             raise ConfigError(
                 f"noise_time_constant_s={self.noise_time_constant_s!r} (expected > 0 s), "

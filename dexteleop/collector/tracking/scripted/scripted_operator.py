@@ -34,6 +34,10 @@ from dexteleop.spatial import (
 
 # How much of the fingertip error each joint gets, from the wrist (small) to the tips.
 _JOINT_NOISE_SCALE = np.array([0.3, 0.0, 0.35, 0.55, 0.8, 1.0] + [0.3, 0.45, 0.65, 0.85, 1.0] * 4)
+# Finger of each OpenXR joint (0 thumb .. 4 little; -1 palm and wrist: no finger offset).
+_JOINT_FINGER = np.array([-1, -1] + [0] * 4 + [f for f in range(1, 5) for _ in range(5)])
+# Separate stream for the per-finger offset, so enabling it changes no other draw.
+_FINGER_BIAS_STREAM = 0xB1A5
 # Mean norm of a 3D isotropic Gaussian is sigma * sqrt(8 / pi).
 _MEAN_NORM_PER_SIGMA = float(np.sqrt(8.0 / np.pi))
 # Head in the headset frame: standing operator, eyes at 1.6 m, looking down at the table.
@@ -91,6 +95,10 @@ class ScriptedOperator(TrackingSource):
         self._drop_left = 0
         self._noise = {s: np.zeros((NUM_OPENXR_JOINTS, 3)) for s in SIDES}
         self._wrist_err = {s: np.zeros(6) for s in SIDES}
+        self._bias_rng = np.random.default_rng([self.seed, _FINGER_BIAS_STREAM])
+        # Stationary start: the offset is there from the first frame.
+        bias_sigma = self.imperfections.finger_bias_m / _MEAN_NORM_PER_SIGMA
+        self._finger_bias = {s: bias_sigma * self._bias_rng.standard_normal((5, 3)) for s in SIDES}
         self._pending: TrackingFrame | None = None
         self._servo_offset = np.zeros(3)
         self._servo_on = False
@@ -124,6 +132,7 @@ class ScriptedOperator(TrackingSource):
         w_sig = np.r_[np.full(3, imp.wrist_noise_m), np.full(3, imp.wrist_noise_rad)]
         self._wrist_err[side] = self._ou(self._wrist_err[side], w_sig)
         jitter = imp.jitter_m * self._rng.standard_normal((NUM_OPENXR_JOINTS, 3))
+        finger_offset = self._finger_offset(side)
         sample = self.script.sample(side, t)
         if sample is None:
             return HandFrame.untracked(side)
@@ -139,9 +148,24 @@ class ScriptedOperator(TrackingSource):
         ang = np.linalg.norm(e[3:])
         R_err = axis_angle_matrix(e[3:], ang) if ang > 1e-12 else np.eye(3)
         R = R_err @ quat_to_matrix(wrist.quat_wxyz)
-        pos = P @ R.T + wrist.position + e[:3] + self._noise[side] + jitter
+        pos = P @ R.T + wrist.position + e[:3] + self._noise[side] + jitter + finger_offset
         q = quat_multiply(np.broadcast_to(matrix_to_quat(R), Q.shape), Q)
         return HandFrame(side, True, pos, q, np.ones(NUM_OPENXR_JOINTS, bool), radii)
+
+    def _finger_offset(self, side: Side) -> NDArray:
+        """(26, 3) this sample's slow per-finger offset [m] (zero when ``finger_bias_m`` is 0)."""
+        imp = self.imperfections
+        if imp.finger_bias_m <= 0.0:
+            return np.zeros((NUM_OPENXR_JOINTS, 3))
+        a = np.exp(-1.0 / (self.rate_hz * imp.finger_bias_time_constant_s))
+        sigma = imp.finger_bias_m / _MEAN_NORM_PER_SIGMA
+        b = self._finger_bias[side]
+        b = a * b + np.sqrt(1.0 - a * a) * sigma * self._bias_rng.standard_normal(b.shape)
+        self._finger_bias[side] = b
+        offset = np.zeros((NUM_OPENXR_JOINTS, 3))
+        fingers = _JOINT_FINGER >= 0
+        offset[fingers] = b[_JOINT_FINGER[fingers]] * _JOINT_NOISE_SCALE[fingers, None]
+        return offset
 
     def _servo(self, servo: TipServo, side: Side, t: float, wrist: Pose) -> Pose:
         """The scripted wrist shifted by the operator's seen-tip correction."""

@@ -242,3 +242,26 @@ def test_bad_config_is_refused_with_names():
         ball_assembly_script((0, 0), 0.03, HOLDER)
     with pytest.raises(ConfigError, match="rate_hz"):
         ScriptedOperator(_ball_script(), rate_hz=0.0)
+
+
+def test_finger_bias_is_a_slow_offset_per_finger_that_changes_no_other_error():
+    s = _ball_script()
+    base = OperatorImperfections()
+    biased = dataclasses.replace(base, finger_bias_m=0.01)
+    a = list(ScriptedOperator(s, base, seed=3).frames())
+    b = list(ScriptedOperator(s, biased, seed=3).frames())
+    assert [f.seq for f in a] == [f.seq for f in b]  # same dropouts: the main stream is intact
+    d = np.stack([y.right.joint_positions - x.right.joint_positions for x, y in zip(a, b)])
+    # Palm and wrist carry no finger offset; every other error of the stream is unchanged.
+    np.testing.assert_allclose(d[:, :2], 0.0, atol=1e-12)
+    tips = d[:, [5, 10, 15, 20, 25]]  # (frames, 5 fingers, 3): the offset at each tip
+    assert 0.006 < np.linalg.norm(tips, axis=2).mean() < 0.016  # near the configured 1 cm
+    # Slow: a frame 0.5 s later still carries most of the same offset (3 s correlation),
+    # where the 0.25 s tracking noise would have decorrelated.
+    x, y = tips[:-15].ravel(), tips[15:].ravel()
+    assert np.corrcoef(x, y)[0, 1] > 0.7
+    # Per finger: the fingers' offsets are not one common shift.
+    assert np.linalg.norm(tips[:, 0] - tips[:, 1], axis=1).mean() > 0.005
+    # Along a finger the offset grows from the knuckle to the tip (one direction).
+    index = d[:, 6:11]
+    np.testing.assert_allclose(index[:, 0], 0.3 * index[:, 4], atol=1e-12)
