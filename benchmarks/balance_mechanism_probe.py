@@ -28,7 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -42,7 +42,7 @@ from dexteleop.evaluation.replay_runner import ReplayRunner, TrialSpec
 class _RecordingResidual(TactileResidual):
     """``TactileResidual`` that keeps, per balance tick, the quantities of the module docstring."""
 
-    log: list[dict[str, float]] = []
+    log: ClassVar[list[dict[str, float]]] = []
 
     def compute(self, q_tele, q_measured, forces_world, points_world, jacobians=None):  # type: ignore[override]
         out = super().compute(q_tele, q_measured, forces_world, points_world, jacobians)

@@ -251,7 +251,9 @@ def test_finger_bias_is_a_slow_offset_per_finger_that_changes_no_other_error():
     a = list(ScriptedOperator(s, base, seed=3).frames())
     b = list(ScriptedOperator(s, biased, seed=3).frames())
     assert [f.seq for f in a] == [f.seq for f in b]  # same dropouts: the main stream is intact
-    d = np.stack([y.right.joint_positions - x.right.joint_positions for x, y in zip(a, b)])
+    d = np.stack(
+        [y.right.joint_positions - x.right.joint_positions for x, y in zip(a, b, strict=True)]
+    )
     # Palm and wrist carry no finger offset; every other error of the stream is unchanged.
     np.testing.assert_allclose(d[:, :2], 0.0, atol=1e-12)
     tips = d[:, [5, 10, 15, 20, 25]]  # (frames, 5 fingers, 3): the offset at each tip
