@@ -15,6 +15,12 @@ contact group:
   from the force-tracking-only solution ``x_F`` on the same tick (solved here from the
   problem's ``local_qp``), and the same for the unguarded minimiser of the full QP.
 
+And, from the simulator (ground truth, as the evaluation's mechanism metrics), on ticks the
+ball is held by the hand and touches nothing else: the hand's torque on the ball from the
+contact *forces* about its centre (the evaluation's ``net_torque_imbalance``), the torque
+the contacts carry themselves (torsional and rolling friction, condim 6), and their sum,
+what is left to spin the ball.
+
 Also prints the evaluation's own metrics of each trial (stages, net torque on the ball).
 
 Usage (development seeds only)::
@@ -30,13 +36,52 @@ import json
 from pathlib import Path
 from typing import Any, ClassVar
 
+import mujoco
 import numpy as np
 
 import dexteleop.evaluation.replay_runner as replay_runner
 from dexteleop.collector.residual.box_qp import BoxQPSolver
 from dexteleop.collector.residual.tactile_residual import ResidualOutput, TactileResidual
 from dexteleop.configs.residual import residual_preset
+from dexteleop.evaluation.contact_wrench_probe import ContactWrenches, ContactWrenchProbe
+from dexteleop.evaluation.method_spec import parse_value
 from dexteleop.evaluation.replay_runner import ReplayRunner, TrialSpec
+
+
+class _TorqueProbe(ContactWrenchProbe):
+    """``ContactWrenchProbe`` that also logs the contacts' own torques on the first object."""
+
+    log: ClassVar[list[tuple[float, float, float]]] = []
+
+    def read(self, data: mujoco.MjData) -> ContactWrenches:
+        out = super().read(data)
+        name = next(iter(self._object_body))
+        t_contact, touching_other, held = np.zeros(3), False, False
+        w = np.zeros(6)
+        for c in range(data.ncon):
+            con = data.contact[c]
+            g1, g2 = int(con.geom1), int(con.geom2)
+            o1, o2 = self._geom_object.get(g1) == name, self._geom_object.get(g2) == name
+            if not (o1 or o2) or con.exclude != 0:
+                continue
+            other = g2 if o1 else g1
+            if not self._hand_geom[other]:
+                touching_other = True
+                continue
+            held = True
+            mujoco.mj_contactForce(self._model, data, c, w)
+            t_on_2 = con.frame.reshape(3, 3).T @ w[3:]  # same convention as the force
+            t_contact += t_on_2 if o2 else -t_on_2
+        if held and not touching_other:
+            t_force = out.torque[name]
+            _TorqueProbe.log.append(
+                (
+                    float(np.linalg.norm(t_force)),
+                    float(np.linalg.norm(t_contact)),
+                    float(np.linalg.norm(t_force + t_contact)),
+                )
+            )
+        return out
 
 
 class _RecordingResidual(TactileResidual):
@@ -115,24 +160,47 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--trajectory", required=True, type=Path, help="recorded .npz")
     p.add_argument("--task", default="ball_assembly")
-    p.add_argument("--method", default="dexteleop", help="residual preset with balance rows")
+    p.add_argument("--method", default="dexteleop", help="residual preset (balance rows: l_B)")
     p.add_argument("--first-trial", type=int, default=1000)
     p.add_argument("--trials", type=int, default=10)
     p.add_argument("--physics-seed", type=int, default=0)
     p.add_argument("--json", type=Path, help="write the per-trial summaries here")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="residual override (diagnosis only, e.g. lambda_fb=2000.0)",
+    )
     args = p.parse_args()
-    cfg = residual_preset(args.method)
+    overrides = {}
+    for item in args.set:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--set {item!r}; expected KEY=VALUE")
+        overrides[key] = parse_value(value)
+    cfg = residual_preset(args.method, **overrides)
     replay_runner.TactileResidual = _RecordingResidual  # type: ignore[misc]
+    replay_runner.ContactWrenchProbe = _TorqueProbe  # type: ignore[misc]
     runner = ReplayRunner()
     trials = []
     try:
         for i in range(args.first_trial, args.first_trial + args.trials):
             _RecordingResidual.log = []
+            _TorqueProbe.log = []
             spec = TrialSpec(
                 args.task, args.method, cfg, 0, str(args.trajectory), i, args.physics_seed
             )
             row = runner.run(spec).row
             s = _summary(_RecordingResidual.log, cfg.epsilon_force, cfg.epsilon_torque)
+            if _TorqueProbe.log:
+                tf, tc, tsum = np.array(_TorqueProbe.log).T
+                s.update(
+                    held_free_ticks=len(tf),
+                    ball_torque_from_forces_Nm=float(tf.mean()),
+                    ball_torque_from_contact_torques_Nm=float(tc.mean()),
+                    ball_torque_total_Nm=float(tsum.mean()),
+                )
             keep = ("stage_1", "stage_2", "stage_3", "friction", "mass", "net_torque_imbalance")
             s.update({k: row[k] for k in keep}, trial=i)
             trials.append(s)
