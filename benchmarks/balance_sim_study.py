@@ -57,6 +57,8 @@ PROBE = (
     ("lb_step_p90_mm", "l_B step p90 [mm]", "{:.3f}"),
     ("lb_step_unguarded_p90_mm", "unguarded p90 [mm]", "{:.3f}"),
     ("guard_zero_share", "guard s=0", "{:.2f}"),
+    ("ball_torque_from_contact_torques_Nm", "contact torques [N m]", "{:.4f}"),
+    ("ball_torque_total_Nm", "forces + contact torques [N m]", "{:.4f}"),
 )
 
 
