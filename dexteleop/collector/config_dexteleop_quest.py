@@ -66,7 +66,12 @@ class DexTeleopQuestConfig(TeleoperatorConfig):
             (the record loop's ``e`` key); unset means ``gesture`` for the live headset, so a
             robot never follows before the operator asks, and ``auto`` otherwise.
         ramp_time_s: time to blend from the measured pose to the tracked command on
-            engaging and when tracking returns [s].
+            engaging and when tracking returns after a gap [s].
+        ramp_after_gap_s: a hand that returns after more than this without a usable frame
+            starts a new ramp (and a filter reset) [s]; after a shorter gap (a few dropped
+            frames) the command, held during the gap, follows again at once, and a ramp in
+            progress goes on. Without this a single dropped frame restarted the whole ramp,
+            so the robot lagged the operator by up to ``ramp_time_s`` after every dropout.
         max_frame_age_s: live frames older than this are dropped as stale [s].
         tracking_lost_s: a control tick counts as untracked when no hand was tracked for
             this long (tracking quality; the hold-and-ramp safety acts per frame) [s].
@@ -86,6 +91,7 @@ class DexTeleopQuestConfig(TeleoperatorConfig):
     ramp_time_s: float = 1.0
     max_frame_age_s: float = 0.1
     tracking_lost_s: float = 0.25
+    ramp_after_gap_s: float = 0.25
     operator_translation: tuple[float, float, float] = (-0.2, 0.0, -0.25)
     operator_yaw: float = 0.0
 
@@ -104,6 +110,11 @@ class DexTeleopQuestConfig(TeleoperatorConfig):
             raise ConfigError(
                 f"teleop.ramp_time_s={self.ramp_time_s} and max_frame_age_s="
                 f"{self.max_frame_age_s}; expected >= 0 and > 0 s"
+            )
+        if not self.ramp_after_gap_s >= 0:
+            raise ConfigError(
+                f"teleop.ramp_after_gap_s={self.ramp_after_gap_s}; expected >= 0 s "
+                "(0: every gap, however short, restarts the ramp)"
             )
         if self.residual.control_rate_hz != self.fps:
             self.residual.control_rate_hz = float(self.fps)

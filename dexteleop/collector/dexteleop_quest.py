@@ -222,6 +222,7 @@ class DexTeleopQuest(Teleoperator):
             # new stream's pose instead of jumping (as when tracking returns).
             self._epoch = self.source.stream_epoch
             self._tracked = dict.fromkeys(SIDES, False)
+            self._last_hand_t = dict.fromkeys(SIDES, None)  # a new stream: always a gap
         events = [e.kind for e in self.source.poll_events()]
         if self.config.engage == "gesture":
             if "start" in events:
@@ -233,9 +234,10 @@ class DexTeleopQuest(Teleoperator):
         if not self.engaged:
             q_tele = self._hold_pose()
         elif not valid.any() and self._q_cmd is not None:
-            # Tracking lost: hold the last command exactly; a ramp restarts on return.
+            # Tracking lost: hold the last command exactly. A hand back after a longer gap
+            # than ramp_after_gap_s restarts the ramp; after a shorter one, a ramp in
+            # progress goes on (_update_tele).
             q_tele = self._q_cmd.copy()
-            self._ramp.cancel()
         else:
             q_tele = self._ramp.apply(self._q_tele, now)
         self._q_cmd = q_tele.copy()
@@ -350,15 +352,19 @@ class DexTeleopQuest(Teleoperator):
         for i, side in enumerate(SIDES):
             hand = world.hand(side) if world is not None else None
             if hand is None or not hand.usable:
-                if self._tracked[side]:
-                    # A pose from before the gap must not blend into the first one after it.
-                    self.retargeters[side].reset_filter()
                 self._tracked[side] = False
                 continue
             valid[i] = True
-            if not self._tracked[side] and self.engaged and self._q_cmd is not None:
-                # Tracking came back: ramp from the held command, not a jump to the new target.
-                self._ramp.start(self._q_cmd, now)
+            last = self._last_hand_t[side]
+            if not self._tracked[side] and (
+                last is None or now - last > self.config.ramp_after_gap_s
+            ):
+                # Back after a real loss (or on a new stream): a pose from before the gap
+                # must not blend into the first one after it, and the command ramps from
+                # the held one instead of jumping to the new target.
+                self.retargeters[side].reset_filter()
+                if self.engaged and self._q_cmd is not None:
+                    self._ramp.start(self._q_cmd, now)
             self._tracked[side] = True
             self._human_joints[i] = hand.joint_positions
             wrist = hand.wrist_pose

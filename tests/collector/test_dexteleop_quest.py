@@ -125,6 +125,45 @@ def test_lost_tracking_holds_and_return_ramps() -> None:
     assert jumps.max() < total / 5 + 1e-6
 
 
+def _actions(stream: list[TrackingFrame | None], cfg: DexTeleopQuestConfig) -> np.ndarray:
+    teleop = DexTeleopQuest(cfg, source=_QueueSource(stream))
+    teleop.connect()
+    out = np.array([_as_array(teleop.get_action()) for _ in range(len(stream))])
+    teleop.disconnect()
+    return out
+
+
+def test_a_few_dropped_frames_hold_then_follow_at_once_without_a_new_ramp() -> None:
+    # The engage ramp (0.5 s = 15 ticks) is over by tick 40; frames 40-41 are dropped
+    # (67 ms, under ramp_after_gap_s = 0.25 s), frames 42.. are the operator's.
+    frames = _scripted_frames(70)
+    cfg = DexTeleopQuestConfig(ramp_time_s=0.5)
+    assert cfg.ramp_after_gap_s == 0.25
+    ref = _actions(list(frames), cfg)
+    got = _actions([*frames[:40], None, None, *frames[42:]], cfg)
+    np.testing.assert_array_equal(got[40:42], [got[39], got[39]])  # held during the gap
+    # Back on the operator at once: within a few percent of the undropped run (the
+    # retargeter's regularisation remembers its last solution, so the difference decays
+    # over a few ticks), where a restarted ramp lagged by 0.21 rad, more than the
+    # operator's whole motion over the ramp.
+    moved = np.abs(ref[45] - got[39]).max()
+    assert moved > 0.1  # the operator really moved meanwhile
+    assert np.abs(got[42:60] - ref[42:60]).max() < 0.1 * moved
+    # A dropout inside the engage ramp neither restarts nor ends it: the command goes on
+    # blending (no jump to the target), the ramp ends on time, at tick 15, and the
+    # command follows the operator from there.
+    got = _actions([*frames[:5], None, *frames[6:]], cfg)
+    assert np.abs(got[6:40] - ref[6:40]).max() < 0.1 * moved
+    # A gap longer than ramp_after_gap_s ramps again (test above), and 0 makes any gap do.
+    got = _actions(
+        [*frames[:40], None, None, *frames[42:]],
+        DexTeleopQuestConfig(ramp_time_s=0.5, ramp_after_gap_s=0.0),
+    )
+    assert np.abs(got[45] - ref[45]).max() > 0.3 * moved
+    with pytest.raises(ConfigError, match="ramp_after_gap_s=-1"):
+        DexTeleopQuestConfig(ramp_after_gap_s=-1)
+
+
 def test_gesture_engagement_waits_for_the_operator() -> None:
     frames = _scripted_frames(60)
     cfg = DexTeleopQuestConfig(engage="gesture", ramp_time_s=1.0)
