@@ -70,8 +70,11 @@ class DexTeleopQuestConfig(TeleoperatorConfig):
         ramp_after_gap_s: a hand that returns after more than this without a usable frame
             starts a new ramp (and a filter reset) [s]; after a shorter gap (a few dropped
             frames) the command, held during the gap, follows again at once, and a ramp in
-            progress goes on. Without this a single dropped frame restarted the whole ramp,
-            so the robot lagged the operator by up to ``ramp_time_s`` after every dropout.
+            progress goes on. 0 (the default for now): every gap, even one dropped frame,
+            restarts the whole ramp, so the robot lags the operator by up to
+            ``ramp_time_s`` after each dropout. 0.25 is the intended value; the scripted
+            task operators and the frozen evaluation were developed with 0, and Ball
+            Assembly's grasp loses the ball at 0.25 until it is re-planned.
         max_frame_age_s: live frames older than this are dropped as stale [s].
         tracking_lost_s: a control tick counts as untracked when no hand was tracked for
             this long (tracking quality; the hold-and-ramp safety acts per frame) [s].
@@ -91,7 +94,7 @@ class DexTeleopQuestConfig(TeleoperatorConfig):
     ramp_time_s: float = 1.0
     max_frame_age_s: float = 0.1
     tracking_lost_s: float = 0.25
-    ramp_after_gap_s: float = 0.25
+    ramp_after_gap_s: float = 0.0
     operator_translation: tuple[float, float, float] = (-0.2, 0.0, -0.25)
     operator_yaw: float = 0.0
 

@@ -137,8 +137,7 @@ def test_a_few_dropped_frames_hold_then_follow_at_once_without_a_new_ramp() -> N
     # The engage ramp (0.5 s = 15 ticks) is over by tick 40; frames 40-41 are dropped
     # (67 ms, under ramp_after_gap_s = 0.25 s), frames 42.. are the operator's.
     frames = _scripted_frames(70)
-    cfg = DexTeleopQuestConfig(ramp_time_s=0.5)
-    assert cfg.ramp_after_gap_s == 0.25
+    cfg = DexTeleopQuestConfig(ramp_time_s=0.5, ramp_after_gap_s=0.25)
     ref = _actions(list(frames), cfg)
     got = _actions([*frames[:40], None, None, *frames[42:]], cfg)
     np.testing.assert_array_equal(got[40:42], [got[39], got[39]])  # held during the gap
@@ -154,7 +153,8 @@ def test_a_few_dropped_frames_hold_then_follow_at_once_without_a_new_ramp() -> N
     # command follows the operator from there.
     got = _actions([*frames[:5], None, *frames[6:]], cfg)
     assert np.abs(got[6:40] - ref[6:40]).max() < 0.1 * moved
-    # A gap longer than ramp_after_gap_s ramps again (test above), and 0 makes any gap do.
+    # A gap longer than ramp_after_gap_s ramps again, and 0 (today's default) makes any
+    # gap do.
     got = _actions(
         [*frames[:40], None, None, *frames[42:]],
         DexTeleopQuestConfig(ramp_time_s=0.5, ramp_after_gap_s=0.0),
