@@ -316,7 +316,7 @@ def test_tracking_quality_counts_lost_time_in_control_ticks() -> None:
             teleop.get_action()
         quality = teleop.tracking_quality()
         teleop.disconnect()
-        assert (quality.ticks, quality.tracked_ticks) == (40, 17)
+        assert (quality.ticks, quality.tracked_ticks, quality.frames_used) == (40, 17, 10)
         assert quality.lost_time_s == pytest.approx(23 / 30, abs=1e-12)
         assert quality.summary()["tracking_lost_s"] == 0.767
 
@@ -342,3 +342,35 @@ def test_hand_speed_limit_counts_the_time_since_that_hands_last_frame() -> None:
     assert steps.max() <= 7.5 / 30 + 1e-9  # while tracked: at most one tick's cap per tick
     jump = np.abs(q_tele[-1][hand] - q_tele[39][hand]).max()
     assert 7.5 / 30 + 0.05 < jump <= 7.5 * (gap + 1) / 30
+
+
+def test_before_the_first_tick_there_is_no_step() -> None:
+    # The record loop falls back to the action itself when a teleop has no step yet.
+    teleop = DexTeleopQuest(DexTeleopQuestConfig(), source=_QueueSource(_scripted_frames(1)))
+    assert teleop.last_step is None
+    teleop.connect()
+    assert teleop.last_step is None
+    teleop.get_action()
+    teleop.disconnect()
+    assert teleop.last_step is not None and teleop.last_step.human_valid.all()
+
+
+def test_contact_jacobians_are_taken_at_the_measured_joints() -> None:
+    # The robot lags its command: the feedback's joints, not the last command, locate the
+    # contact, so the Jacobians must be evaluated there.
+    frames = _scripted_frames(3)
+    teleop = DexTeleopQuest(DexTeleopQuestConfig(), source=_QueueSource(frames))
+    teleop.connect()
+    teleop.get_action()
+    lagging = teleop.last_step.q_final.copy()
+    lagging[HAND_SLICES["right"]] += 0.3
+    seen = []
+    compute = teleop._jacobians.compute
+    teleop._jacobians.compute = lambda q, p: seen.append(np.array(q)) or compute(q, p)
+    teleop.send_feedback(
+        _feedback(lagging, "right_index", np.array([0.0, 0.0, 2.0]), np.array([0.5, -0.2, 1.0]))
+    )
+    teleop.get_action()
+    teleop.disconnect()
+    assert len(seen) == 1
+    np.testing.assert_array_equal(seen[0], lagging)

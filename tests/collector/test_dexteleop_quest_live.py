@@ -73,11 +73,14 @@ def test_stale_frames_are_dropped_and_fresh_ones_used(frames) -> None:
     teleop = _teleop([(frames[0], 3 * age), (frames[1], 0.3 * age)])
     stale = _action(teleop)
     assert teleop.stale_frames == 1
+    # The episode's quality counters see the drop too (not a frame used).
+    assert (teleop.tracking_quality().stale, teleop.tracking_quality().frames_used) == (1, 0)
     step = teleop.last_step
     assert step.tracking_frames == [] and not step.human_valid.any() and step.latency == 0.0
     np.testing.assert_array_equal(stale, home_configuration())  # held at the start pose
     fresh = _action(teleop)
     assert teleop.stale_frames == 1  # a fresh frame is not dropped
+    assert (teleop.tracking_quality().stale, teleop.tracking_quality().frames_used) == (1, 1)
     step = teleop.last_step
     assert len(step.tracking_frames) == 1 and step.human_valid.all()
     # Latency runs from the headset sample (0.3 max ages old when read) to the command.
@@ -125,3 +128,15 @@ def test_connect_prints_the_page_address_with_the_token(capsys) -> None:
     teleop.disconnect()
     assert f":{cfg.quest.https_port}/?token=fake-token" in out
     assert f"localhost:{cfg.quest.http_port}/?token=fake-token" in out
+
+
+def test_the_headset_source_is_served_with_the_configured_ports_and_token() -> None:
+    from dexteleop.collector.tracking.quest.quest_server import QuestServerConfig
+    from dexteleop.collector.tracking.quest.quest_source import QuestTrackingSource
+
+    cfg = DexTeleopQuestConfig(source="quest")
+    cfg.quest.host, cfg.quest.https_port, cfg.quest.http_port = "127.0.0.1", 18443, 18080
+    cfg.quest.token = "tok"
+    source = DexTeleopQuest(cfg)._make_source()  # built, not started: no sockets
+    assert isinstance(source, QuestTrackingSource)
+    assert source.server.config == QuestServerConfig("127.0.0.1", 18443, 18080, "tok")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 
 import mujoco
 import numpy as np
@@ -328,3 +329,54 @@ def test_one_hands_tactile_is_its_part_of_both_hands() -> None:
             np.testing.assert_array_equal(f, forces[tips])
             np.testing.assert_array_equal(p, points[tips])
             np.testing.assert_array_equal(c, found[tips])
+
+
+def test_zero_dimensional_arrays_count_as_numbers_and_longer_ones_do_not(robot) -> None:
+    torch = pytest.importorskip("torch")
+    action = _hold(robot.get_observation())
+    q = action["left_elbow.pos"]
+    action["left_elbow.pos"] = np.array(q)  # 0-d numpy array
+    action["right_thumb_IP.pos"] = torch.tensor(action["right_thumb_IP.pos"])  # 0-d tensor
+    sent = robot.send_action(action)
+    assert sent["left_elbow.pos"] == pytest.approx(q)
+    action["left_elbow.pos"] = np.array([q])  # one element, but a vector
+    with pytest.raises(ActionError, match=r"left_elbow\.pos"):
+        robot.send_action(action)
+
+
+def test_realtime_paces_each_tick_to_the_control_period() -> None:
+    # Each tick waits for the rest of its 1/30 s: 7 ticks span at least 6 periods.
+    with DexTeleopBimanual(_config(realtime=True)) as robot:
+        hold = _hold(robot.get_observation())
+        t0 = time.perf_counter()
+        for _ in range(7):
+            robot.send_action(hold)
+        assert time.perf_counter() - t0 >= 6 / 30 - 1e-3
+
+
+class _TaskWithoutMetadata:
+    """A minimal task (the SimTask protocol only): no metadata, no stage detector."""
+
+    name = "plain"
+    instruction = "none"
+
+    def add_to_spec(self, spec) -> None:
+        pass
+
+    def reset(self, model, data, rng) -> None:
+        pass
+
+
+def test_a_task_without_metadata_gives_empty_episode_metadata() -> None:
+    with DexTeleopBimanual(_config(), task=_TaskWithoutMetadata()) as robot:
+        robot.send_action(_hold(robot.get_observation()))
+        assert robot.episode_metadata() == {}
+
+
+def test_requested_images_carry_their_frame_index_and_jpeg() -> None:
+    cfg = _config(cameras={"head": SimCameraConfig(32, 24)})
+    with DexTeleopBimanual(cfg) as r:
+        assert r.supports_async_images
+        frame = r.request_images(12, jpeg_quality=60).result()
+        assert frame.frame_index == 12 and frame.images["head"].shape == (24, 32, 3)
+        assert frame.jpeg["head"][:2] == b"\xff\xd8"

@@ -48,9 +48,12 @@ def test_send_action_never_sends_the_arms_into_each_other() -> None:
         assert robot.safety.assess(robot.sim.joint_positions()).min_distance > 0.0
 
 
-def test_send_action_keeps_the_wrist_in_its_box() -> None:
+def test_send_action_keeps_the_wrist_in_its_box(caplog) -> None:
     box = SafetyConfig()
-    with DexTeleopBimanual(DexTeleopBimanualConfig(cameras={}, safety=box)) as robot:
+    with (
+        caplog.at_level("INFO", logger="dexteleop.robots.dexteleop_bimanual"),
+        DexTeleopBimanual(DexTeleopBimanualConfig(cameras={}, safety=box)) as robot,
+    ):
         home = robot.sim.joint_positions()
         target = home.copy()
         target[LEFT_ARM.start + 1] += 1.0  # shoulder lift down: the wrist would enter the table
@@ -65,6 +68,9 @@ def test_send_action_keeps_the_wrist_in_its_box() -> None:
         for r in log:
             assert r["side"] == "left" and r["value"] > 0.0
             assert "left wrist would be at" in r["detail"] and "left arm held" in r["detail"]
+    # A held arm is a warning in the log, not an info line.
+    workspace = [r for r in caplog.records if r.getMessage().startswith("workspace:")]
+    assert workspace and all(r.levelname == "WARNING" for r in workspace)
 
 
 def test_sim_dry_run_logs_commands_and_the_sim_holds_still() -> None:
@@ -96,3 +102,27 @@ def test_move_home_ramps_back_through_the_limited_path() -> None:
         for _ in range(15):  # let the position servos settle on the last target
             robot.send_action(_action(home))
         np.testing.assert_allclose(robot.sim.joint_positions()[LEFT_ARM], home[LEFT_ARM], atol=0.01)
+
+
+def test_move_home_never_exceeds_the_home_speed_and_ends_on_home() -> None:
+    # Shoulder pan turned 0.3 rad (nothing touched on the way): at 0.5 rad/s and 30 Hz the
+    # ramp takes ceil(d / (0.5 / 30)) targets (d about 0.3 rad), each at most 1/60 rad further,
+    # the last one home.
+    with DexTeleopBimanual(DexTeleopBimanualConfig(cameras={})) as robot:
+        home = robot.sim.joint_positions()
+        away = home.copy()
+        away[LEFT_ARM.start] += 0.3
+        for _ in range(30):
+            robot.send_action(_action(away))
+        q0 = robot.sim.joint_positions()
+        sent = []
+        step = robot.sim.step
+        robot.sim.step = lambda q: (sent.append(np.array(q)), step(q))[1]
+        assert robot.move_home(speed=0.5)
+        robot.sim.step = step
+        assert robot.drain_hardware_log() == []  # no safety hold interfered
+    dist = abs(q0[LEFT_ARM.start] - home[LEFT_ARM.start])
+    assert len(sent) == math.ceil(dist / (0.5 / 30))
+    moves = np.abs(np.diff(np.vstack([q0, *sent]), axis=0)).max(axis=1)
+    assert moves.max() <= 0.5 / 30 + 1e-9
+    np.testing.assert_allclose(sent[-1], home, atol=1e-12)

@@ -178,3 +178,21 @@ def test_extra_channels_for_the_recorder(tmp_path, frames):
             w.write("/nope", {}, 0.0, 0.0)
     msgs = list(McapStreamReader(tmp_path / "e.mcap").messages(topics={"/tactile/forces"}))
     assert [m.data["forces"][0] for m in msgs] == [0.5]
+
+
+def test_read_without_connect_starts_at_the_first_frame(tmp_path, frames):
+    path = _write(tmp_path / "d.mcap", frames[:5])
+    src = McapReplaySource(path, speed=None)
+    assert src.read().seq == frames[0].seq  # connects itself
+    src.disconnect()
+
+
+def test_flat_out_replay_feeds_the_watchdog_the_recorded_time(tmp_path, frames):
+    # Replayed flat out, a frame is "received" at its recorded time: 0.1 s after it the
+    # stream is 0.1 s old and still tracked, past the 0.25 s timeout it is lost.
+    path = _write(tmp_path / "e.mcap", frames[:5])
+    with McapReplaySource(path, speed=None) as src:
+        f = src.read()
+        status = src.status(now=f.t_monotonic + 0.1)
+        assert status.age_s == pytest.approx(0.1, abs=1e-9) and not status.lost
+        assert src.status(now=f.t_monotonic + 0.3).lost

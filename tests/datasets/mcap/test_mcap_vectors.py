@@ -479,3 +479,12 @@ def test_writer_compressions_all_read_back(tmp_path) -> None:
             w.write_event(EpisodeEvent(EpisodeEventKind.STOP, 1.0, 2.0, "keyboard"))
         (event,) = McapStreamReader(path).items()
         assert event.origin == "keyboard"
+
+
+def test_scan_reads_an_empty_record_that_ends_exactly_at_the_end_of_the_file(tmp_path) -> None:
+    # A complete 9-byte record (opcode + zero length, a message index with no entries) as
+    # the file's last bytes is not a truncated header.
+    good = _message(1, 0, T_FIRST, {"seq": 1})
+    data = _unchunked(_channel(1, "/tracking/head"), good, _record(0x07, b""), footer=False)
+    topics, report = _read(tmp_path, data)
+    assert topics == ["/tracking/head"] and report.skipped == []
