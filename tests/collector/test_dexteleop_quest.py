@@ -12,6 +12,7 @@ from lerobot.teleoperators.utils import make_teleoperator_from_config
 
 from dexteleop.collector import DexTeleopQuest, DexTeleopQuestConfig
 from dexteleop.collector.dexteleop_quest import home_configuration
+from dexteleop.collector.retarget.arm_ik import ArmWorkspace
 from dexteleop.collector.retarget.operator_calibration import OperatorCalibration
 from dexteleop.collector.scripted_task_operator import make_scripted_operator, nominal_layout
 from dexteleop.collector.tracking.coordinate_frames import OperatorToRobotConfig
@@ -353,6 +354,45 @@ def test_before_the_first_tick_there_is_no_step() -> None:
     teleop.get_action()
     teleop.disconnect()
     assert teleop.last_step is not None and teleop.last_step.human_valid.all()
+    assert teleop.last_step.human_valid.dtype == np.bool_  # TeleopStep's documented type
+
+
+def test_its_name_shows_the_id_only_when_there_is_one(tmp_path) -> None:
+    assert str(DexTeleopQuest(DexTeleopQuestConfig())) == "DexTeleopQuest"
+    cfg = DexTeleopQuestConfig(id="op_a", calibration_dir=tmp_path)
+    assert str(DexTeleopQuest(cfg)) == "DexTeleopQuest 'op_a'"
+
+
+def test_a_saved_calibration_reaches_the_retargeters_and_the_arm_ik(tmp_path) -> None:
+    cfg = DexTeleopQuestConfig(id="operator_b", calibration_dir=tmp_path)
+    teleop = DexTeleopQuest(cfg)
+    teleop.operator_calibration.hand_scale["left"] = 0.8
+    teleop.operator_calibration.workspace["left"] = ArmWorkspace((0.05, 0.0, -0.02), 1.25)
+    teleop.calibrate()
+    again = DexTeleopQuest(DexTeleopQuestConfig(id="operator_b", calibration_dir=tmp_path))
+    default = DexTeleopQuest(DexTeleopQuestConfig())
+    assert again.retargeters["left"].hand_scale == 0.8
+    assert again.retargeters["right"].hand_scale == default.retargeters["right"].hand_scale
+    assert again.arm_ik["left"].workspace == ArmWorkspace((0.05, 0.0, -0.02), 1.25)
+    assert again.arm_ik["right"].workspace == ArmWorkspace()
+
+
+def test_mcap_replay_runs_at_its_speed_on_the_control_tick_clock(tmp_path) -> None:
+    # Replayed at 2x on the tick clock (tick k at k / 30 s), the frame used on tick 10 was
+    # recorded 2 * 9 / 30 = 0.6 s after the first one, however fast the loop runs.
+    from dexteleop.datasets.mcap import McapStreamWriter
+
+    path = tmp_path / "op.mcap"
+    with McapStreamWriter(path) as w:
+        for f in _scripted_frames(60):
+            w.write_frame(f)
+    cfg = DexTeleopQuestConfig(source="mcap", mcap_path=path, mcap_speed=2.0)
+    with DexTeleopQuest(cfg) as teleop:
+        times = []
+        for _ in range(10):
+            teleop.get_action()
+            times.append(teleop.last_step.frame_time)
+    assert times[-1] - times[0] == pytest.approx(0.6, abs=0.5 / 30)
 
 
 def test_contact_jacobians_are_taken_at_the_measured_joints() -> None:

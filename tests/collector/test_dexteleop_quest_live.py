@@ -85,6 +85,8 @@ def test_stale_frames_are_dropped_and_fresh_ones_used(frames) -> None:
     assert len(step.tracking_frames) == 1 and step.human_valid.all()
     # Latency runs from the headset sample (0.3 max ages old when read) to the command.
     assert 0.3 * age <= step.latency < age
+    p50 = teleop.tracking_quality().summary()["latency_p50_ms"]  # the one used frame
+    assert 0.3 * age * 1e3 - 0.01 <= p50 < age * 1e3
     assert np.abs(fresh - stale).max() > 0.05  # the arms go where the operator's hands are
     teleop.disconnect()
 

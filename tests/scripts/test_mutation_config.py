@@ -45,7 +45,12 @@ def test_group_config_restricts_modules_and_tests_only() -> None:
     full = tomllib.loads(text)
     assert out["tool"]["mutmut"]["only_mutate"] == ["a.py"]
     assert out["tool"]["mutmut"]["pytest_add_cli_args_test_selection"] == ["tests/a.py"]
-    for key in ("source_paths", "do_not_mutate_patterns", "pytest_add_cli_args"):
+    for key in (
+        "source_paths",
+        "do_not_mutate_patterns",
+        "pytest_add_cli_args",
+        "process_isolation",
+    ):
         assert out["tool"]["mutmut"][key] == full["tool"]["mutmut"][key]
     assert out["project"] == full["project"] and out["tool"]["pytest"] == full["tool"]["pytest"]
 
@@ -61,3 +66,18 @@ def test_sample_score_interval_and_draw() -> None:
     assert a == script.draw_sample(list(reversed(names)), 10, seed=16)  # order-free
     assert len(set(a)) == 10 and set(a) <= set(names) and a != script.draw_sample(names, 10, 17)
     assert script.draw_sample(names, 80, seed=16) == sorted(names)
+
+
+def test_camera_tests_run_only_under_the_fork_server() -> None:
+    # A child forked from a process that has rendered hangs at its first render (EGL does
+    # not survive fork); mutmut's default isolation forks from the process that ran the
+    # traced pass, so the groups that render need the fork server (docs/testing.md).
+    tool = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["tool"]
+    groups = tool["dexteleop"]["mutation"]["groups"]
+    rendering = [
+        name
+        for name, g in groups.items()
+        if any("camera" in t or t.endswith("test_dexteleop_bimanual.py") for t in g["tests"])
+    ]
+    assert {"robot", "sim"} <= set(rendering)
+    assert tool["mutmut"].get("process_isolation") == "forkserver"
