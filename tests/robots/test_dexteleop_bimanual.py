@@ -18,6 +18,7 @@ from dexteleop.robots.dexteleop_bimanual import JOINT_KEYS, rated_joint_velocity
 from dexteleop.robots.models.bimanual_constants import FINGERTIPS, JOINT_NAMES
 from dexteleop.robots.models.bimanual_scene import build_bimanual_spec
 from dexteleop.robots.models.robot_kinematics import RobotKinematics
+from dexteleop.robots.sim.bimanual_sim import BimanualSim
 
 
 def _config(**kw) -> DexTeleopBimanualConfig:
@@ -380,3 +381,12 @@ def test_requested_images_carry_their_frame_index_and_jpeg() -> None:
         frame = r.request_images(12, jpeg_quality=60).result()
         assert frame.frame_index == 12 and frame.images["head"].shape == (24, 32, 3)
         assert frame.jpeg["head"][:2] == b"\xff\xd8"
+
+
+def test_the_sim_is_there_only_while_connected() -> None:
+    r = DexTeleopBimanual(_config())
+    assert r.sim is None and not r.supports_async_images
+    r.connect()
+    assert isinstance(r.sim, BimanualSim)
+    r.disconnect()
+    assert r.sim is None

@@ -4,11 +4,12 @@ the sim dry run."""
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
 
-from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig
+from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig, dexteleop_bimanual
 from dexteleop.robots.dexteleop_bimanual import JOINT_KEYS
 from dexteleop.robots.models.bimanual_constants import LEFT_ARM
 from dexteleop.robots.safety.safety_config import SafetyConfig
@@ -57,6 +58,7 @@ def test_send_action_keeps_the_wrist_in_its_box(caplog) -> None:
         home = robot.sim.joint_positions()
         target = home.copy()
         target[LEFT_ARM.start + 1] += 1.0  # shoulder lift down: the wrist would enter the table
+        t_start = time.monotonic()
         for _ in range(60):
             sent = np.array(list(robot.send_action(_action(target)).values()))
         wrist = robot.safety.assess(sent).wrist_position["left"]
@@ -68,6 +70,7 @@ def test_send_action_keeps_the_wrist_in_its_box(caplog) -> None:
         for r in log:
             assert r["side"] == "left" and r["value"] > 0.0
             assert "left wrist would be at" in r["detail"] and "left arm held" in r["detail"]
+            assert t_start <= r["t_monotonic"] <= time.monotonic()  # when it happened
     # A held arm is a warning in the log, not an info line.
     workspace = [r for r in caplog.records if r.getMessage().startswith("workspace:")]
     assert workspace and all(r.levelname == "WARNING" for r in workspace)
@@ -104,7 +107,7 @@ def test_move_home_ramps_back_through_the_limited_path() -> None:
         np.testing.assert_allclose(robot.sim.joint_positions()[LEFT_ARM], home[LEFT_ARM], atol=0.01)
 
 
-def test_move_home_never_exceeds_the_home_speed_and_ends_on_home() -> None:
+def test_move_home_never_exceeds_the_home_speed_and_ends_on_home(monkeypatch) -> None:
     # Shoulder pan turned 0.3 rad (nothing touched on the way): at 0.5 rad/s and 30 Hz the
     # ramp takes ceil(d / (0.5 / 30)) targets (d about 0.3 rad), each at most 1/60 rad further,
     # the last one home.
@@ -118,8 +121,12 @@ def test_move_home_never_exceeds_the_home_speed_and_ends_on_home() -> None:
         sent = []
         step = robot.sim.step
         robot.sim.step = lambda q: (sent.append(np.array(q)), step(q))[1]
+        waits = []
+        monkeypatch.setattr(dexteleop_bimanual.time, "sleep", waits.append)
         assert robot.move_home(speed=0.5)
+        monkeypatch.undo()
         robot.sim.step = step
+        assert waits == []  # simulated time: no wall-clock pacing (hardware waits 1/fps)
         assert robot.drain_hardware_log() == []  # no safety hold interfered
     dist = abs(q0[LEFT_ARM.start] - home[LEFT_ARM.start])
     assert len(sent) == math.ceil(dist / (0.5 / 30))

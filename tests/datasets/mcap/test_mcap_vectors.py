@@ -371,6 +371,9 @@ def test_scan_skips_to_the_end_when_nothing_follows_an_undecodable_record(tmp_pa
     bad = _record(0x05, b"\0\0") + b"\xff\xff\xff"
     topics, report = _read(tmp_path, _unchunked(_channel(1, "/tracking/head"), bad, footer=False))
     assert topics == [] and report.skipped[-1].reason.startswith("message: ")
+    # The reason names the decoder's exception class, not a placeholder.
+    exc_name = report.skipped[-1].reason.split(": ", 2)[1]
+    assert exc_name.isidentifier() and exc_name != "NoneType"
 
 
 def test_scan_reports_what_it_could_not_read(tmp_path) -> None:
@@ -488,3 +491,100 @@ def test_scan_reads_an_empty_record_that_ends_exactly_at_the_end_of_the_file(tmp
     data = _unchunked(_channel(1, "/tracking/head"), good, _record(0x07, b""), footer=False)
     topics, report = _read(tmp_path, data)
     assert topics == ["/tracking/head"] and report.skipped == []
+
+
+def test_scan_resumes_after_junk_at_a_last_record_ending_exactly_at_the_end(tmp_path) -> None:
+    head = _channel(1, "/tracking/head")
+    good = _message(1, 0, T_FIRST, {"seq": 1})
+    topics, report = _read(tmp_path, _unchunked(head, b"\x7f" * 20, good, footer=False))
+    assert topics == ["/tracking/head"] and len(report.skipped) == 1
+    assert report.skipped[0].length == 20
+
+
+def test_a_rescan_does_not_resume_at_a_record_running_past_the_end(tmp_path) -> None:
+    # After the junk, a message whose bytes up to the end form a valid message, but whose
+    # length field claims 100 bytes more: not a place to resume, so the junk and all after
+    # it are one skipped region.
+    head = _channel(1, "/tracking/head")
+    body = struct.pack("<HIQQ", 1, 0, T_FIRST, T_FIRST) + json.dumps({"seq": 1}).encode()
+    long = bytes([0x05]) + struct.pack("<Q", len(body) + 100) + body
+    data = _unchunked(head, b"\x7f" * 20, long, footer=False)
+    topics, report = _read(tmp_path, data)
+    junk_at = len(data) - len(long) - 20
+    assert topics == [] and len(report.skipped) == 1
+    assert (report.skipped[0].offset, report.skipped[0].length) == (junk_at, len(data) - junk_at)
+
+
+def test_stamp_of_times_under_a_second() -> None:
+    from dexteleop.datasets.mcap.tracking_codec import stamp
+
+    assert stamp(0.25) == {"sec": 0, "nsec": 250_000_000}
+    assert stamp(0.0) == {"sec": 0, "nsec": 0}
+    assert stamp(12.5) == {"sec": 12, "nsec": 500_000_000}
+
+
+def test_writer_chunks_use_the_compression_asked_for(tmp_path) -> None:
+    head = Pose(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+    frame = TrackingFrame(
+        1.0, 1.7e9, head, HandFrame.untracked("left"), HandFrame.untracked("right"), "xr", 0
+    )
+    for compression, expected in (("zstd", "zstd"), ("lz4", "lz4"), ("none", "")):
+        path = tmp_path / f"{compression}.mcap"
+        with McapStreamWriter(path, compression=compression) as w:
+            w.write_frame(frame)
+        with open(path, "rb") as f:
+            chunks = make_reader(f).get_summary().chunk_indexes
+        assert chunks and {c.compression for c in chunks} == {expected}, compression
+
+
+def test_record_source_polls_often_by_default(tmp_path) -> None:
+    # The default poll period is a few milliseconds: three frames record in well under
+    # the second it would take at a one-second period.
+    import time as _time
+
+    from dexteleop.collector.tracking import TrackingSource
+    from dexteleop.datasets.mcap import record_source
+
+    head = Pose(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+    none = {s: HandFrame.untracked(s) for s in ("left", "right")}
+
+    class _Finite(TrackingSource):
+        def __init__(self) -> None:
+            super().__init__()
+            self.frames = [
+                TrackingFrame(i, i, head, none["left"], none["right"], "xr", i) for i in range(3)
+            ]
+            self.finished = False
+
+        def read(self, timeout_s: float = 0.0) -> TrackingFrame | None:
+            if timeout_s:
+                _time.sleep(timeout_s)  # a live source waits up to its timeout
+            if self.frames:
+                return self.frames.pop(0)
+            self.finished = True
+            return None
+
+    t0 = _time.monotonic()
+    assert record_source(_Finite(), tmp_path / "r.mcap", duration_s=5.0) == 3
+    assert _time.monotonic() - t0 < 0.9
+
+
+def test_written_scene_updates_carry_the_frames_wall_time(tmp_path) -> None:
+    from dexteleop.datasets.mcap.foxglove_scene import SCENE_TOPIC
+
+    head = Pose(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+    frame = TrackingFrame(
+        1.0, 1.7e9 + 0.25, head, HandFrame.untracked("left"), HandFrame.untracked("right"), "xr", 0
+    )
+    path = tmp_path / "scene.mcap"
+    with McapStreamWriter(path) as w:
+        w.write_frame(frame)
+    with open(path, "rb") as f:
+        scenes = [
+            json.loads(m.data)
+            for _, ch, m in make_reader(f).iter_messages()
+            if ch.topic == SCENE_TOPIC
+        ]
+    stamp = {"sec": 1_700_000_000, "nsec": 250_000_000}
+    assert len(scenes) == 1
+    assert [d["timestamp"] for d in scenes[0]["deletions"]] == [stamp, stamp]
