@@ -414,3 +414,16 @@ def test_contact_jacobians_are_taken_at_the_measured_joints() -> None:
     teleop.disconnect()
     assert len(seen) == 1
     np.testing.assert_array_equal(seen[0], lagging)
+
+
+def test_ticks_before_the_first_tracked_frame_count_as_lost() -> None:
+    # 5 ticks without frames, then 10 tracked: only the 10 (and the 0.25 s = 7 ticks after
+    # them, still within tracking_lost_s) count as tracked.
+    frames = _scripted_frames(10)
+    teleop = DexTeleopQuest(DexTeleopQuestConfig(), source=_QueueSource([None] * 5 + frames))
+    teleop.connect()
+    for _ in range(5 + 10 + 10):
+        teleop.get_action()
+    quality = teleop.tracking_quality()
+    teleop.disconnect()
+    assert (quality.ticks, quality.tracked_ticks) == (25, 17)
