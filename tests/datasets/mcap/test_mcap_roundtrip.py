@@ -196,3 +196,43 @@ def test_flat_out_replay_feeds_the_watchdog_the_recorded_time(tmp_path, frames):
         status = src.status(now=f.t_monotonic + 0.1)
         assert status.age_s == pytest.approx(0.1, abs=1e-9) and not status.lost
         assert src.status(now=f.t_monotonic + 0.3).lost
+
+
+def test_frames_continue_where_reading_stopped_and_connect_when_needed(tmp_path, frames):
+    path = _write(tmp_path / "f.mcap", frames[:6])
+    assert [f.seq for f in McapReplaySource(path, speed=None).frames()] == [
+        f.seq for f in frames[:6]
+    ]  # no connect() first: frames() connects
+    with McapReplaySource(path, speed=None) as src:
+        src.read()
+        src.read()
+        assert [f.seq for f in src.frames()] == [f.seq for f in frames[2:6]]
+
+
+def test_closing_a_writer_twice_is_harmless(tmp_path, frames):
+    path = tmp_path / "g.mcap"
+    w = McapStreamWriter(path)
+    w.write_frame(frames[0])
+    w.close()
+    w.close()
+    with open(path, "rb") as f:
+        assert sum(1 for _ in make_reader(f).iter_messages()) > 0
+
+
+def test_record_source_connects_a_source_that_is_not_connected(tmp_path, frames):
+    from dexteleop.collector.tracking import TrackingSource
+
+    class _NeedsConnect(TrackingSource):
+        def __init__(self) -> None:
+            super().__init__()
+            self.left = list(frames[:3])
+            self.finished = False
+
+        def read(self, timeout_s: float = 0.0):
+            assert self.is_connected, "read before connect"
+            if self.left:
+                return self.left.pop(0)
+            self.finished = True
+            return None
+
+    assert record_source(_NeedsConnect(), tmp_path / "h.mcap", duration_s=2.0, poll_s=0.0) == 3
