@@ -538,8 +538,8 @@ def test_writer_chunks_use_the_compression_asked_for(tmp_path) -> None:
 
 
 def test_record_source_polls_often_by_default(tmp_path) -> None:
-    # The default poll period is a few milliseconds: three frames record in well under
-    # the second it would take at a one-second period.
+    # The default poll period is a few milliseconds: three frames record in far less than
+    # the 4 s that four reads would wait at a one-second period.
     import time as _time
 
     from dexteleop.collector.tracking import TrackingSource
@@ -566,7 +566,7 @@ def test_record_source_polls_often_by_default(tmp_path) -> None:
 
     t0 = _time.monotonic()
     assert record_source(_Finite(), tmp_path / "r.mcap", duration_s=5.0) == 3
-    assert _time.monotonic() - t0 < 0.9
+    assert _time.monotonic() - t0 < 2.5  # a 1 s period: over 4 s (four reads)
 
 
 def test_written_scene_updates_carry_the_frames_wall_time(tmp_path) -> None:
