@@ -7,20 +7,28 @@ ticks the script phase of each hand, each object's height, tilt and per-finger c
 (``T`` = that finger of that hand touches it, thumb..little, left then right) and pad
 forces, the spoon tip in the cup frame for Stir in Cup, and the stage result at the end.
 ``--shots`` saves PNG frames at the given times (free camera, ``--look`` target).
+``--contacts`` adds every contact of each object: the other geom, its normal force [N]
+and tangential/normal ratio (at the object's friction coefficient the contact slides).
+``--imperfection KEY=VALUE`` sets one operator imperfection (repeatable), so one error at a
+time can be isolated: ``--no-imperfections --imperfection fingertip_noise_m=0.01``.
 
 Usage::
 
     python benchmarks/trace_scripted_episode.py --task stir_in_cup --method none --seed 100
     python benchmarks/trace_scripted_episode.py --task stir_in_cup --shots 3.0,4.5 --out DIR
+    python benchmarks/trace_scripted_episode.py --seed 0 --contacts --no-imperfections \
+        --imperfection wrist_noise_m=0.003 --imperfection wrist_noise_rad=0.02
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import time
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from dexteleop.collector.tracking.scripted.operator_imperfections import OperatorImperfections
@@ -39,6 +47,44 @@ def _tilt(rotation: np.ndarray) -> float:
     return float(math.acos(float(np.clip(rotation[2, 2], -1.0, 1.0))))
 
 
+def _object_contacts(model, data, body: int) -> str:
+    """Each contact of body ``body``: other geom, normal force [N] / tangential ratio."""
+    f6 = np.zeros(6)
+    out = []
+    for i in range(data.ncon):
+        c = data.contact[i]
+        g1, g2 = int(c.geom1), int(c.geom2)
+        if model.geom_bodyid[g1] == body:
+            other = g2
+        elif model.geom_bodyid[g2] == body:
+            other = g1
+        else:
+            continue
+        mujoco.mj_contactForce(model, data, i, f6)
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, other) or f"geom{other}"
+        ratio = math.hypot(f6[1], f6[2]) / max(f6[0], 1e-9)
+        out.append(f"{name.removesuffix('_geom')}:{f6[0]:.1f}/{ratio:.2f}")
+    return " ".join(out)
+
+
+def _imperfections(args: argparse.Namespace) -> OperatorImperfections:
+    """The operator's imperfections: default or none, then each ``--imperfection`` set."""
+    base = OperatorImperfections.none() if args.no_imperfections else OperatorImperfections()
+    fields = {f.name for f in dataclasses.fields(OperatorImperfections)}
+    changes: dict[str, float] = {}
+    for item in args.imperfection:
+        key, sep, value = item.partition("=")
+        if not sep or key not in fields:
+            raise ConfigError(
+                f"--imperfection {item!r}; expected KEY=VALUE with KEY one of {sorted(fields)}"
+            )
+        try:
+            changes[key] = float(value)
+        except ValueError:
+            raise ConfigError(f"--imperfection {item!r}: {value!r} is not a number") from None
+    return dataclasses.replace(base, **changes)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--task", default="stir_in_cup")
@@ -54,7 +100,17 @@ def main() -> None:
     p.add_argument("--out", type=Path, default=Path("outputs/trace"))
     p.add_argument("--fps", type=int, default=30)
     p.add_argument("--no-imperfections", action="store_true", help="a perfect operator")
+    p.add_argument(
+        "--imperfection",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="set one OperatorImperfections field (after --no-imperfections), repeatable",
+    )
+    p.add_argument("--contacts", action="store_true", help="list every contact of each object")
+    p.add_argument("--retarget-preset", default=None, help="hand retargeting preset")
     args = p.parse_args()
+    imperfections = _imperfections(args)
     shots = [float(x) for x in args.shots.split(",") if x]
     look = [float(x) for x in args.look.split(",")]
     if len(look) != 3:
@@ -71,6 +127,8 @@ def main() -> None:
     teleop_cfg.residual = residual_preset(args.method, control_rate_hz=float(fps))
     teleop_cfg.scripted.task = args.task
     teleop_cfg.scripted.seed = args.seed
+    if args.retarget_preset is not None:
+        teleop_cfg.retarget_preset = args.retarget_preset
     cpu0 = time.process_time()
     with (
         DexTeleopBimanual(evaluation_robot_config(args.task, fps)) as robot,
@@ -81,9 +139,7 @@ def main() -> None:
         robot.reset()
         teleop.prepare_episode(task.initial_keypoints())
         source = teleop.source
-        source.imperfections = (
-            OperatorImperfections.none() if args.no_imperfections else OperatorImperfections()
-        )
+        source.imperfections = imperfections
         source.reset()
         script = source.script
         ticks = round(fps * (script.duration + 1.0))
@@ -92,7 +148,6 @@ def main() -> None:
         sim = robot.sim
         renderer = camera = None
         if shots:
-            import mujoco
             from PIL import Image
 
             args.out.mkdir(parents=True, exist_ok=True)
@@ -120,6 +175,10 @@ def main() -> None:
                     f"{name} z={obj.pos[2]:.3f} tilt={_tilt(obj.rotation()):.2f} "
                     f"{_contacts(obj.finger_contact)} F={np.round(obj.fingertip_force, 1).tolist()}"
                 )
+                if args.contacts:
+                    body = task.object_bodies()[name]
+                    bid = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_BODY, body)
+                    parts.append(f"{name} contacts: {_object_contacts(sim.model, sim.data, bid)}")
             if "cup" in state.objects and "spoon_tip" in state.points:
                 cup = state.objects["cup"]
                 tip = cup.rotation().T @ (state.points["spoon_tip"] - cup.pos)
