@@ -427,3 +427,21 @@ def test_ticks_before_the_first_tracked_frame_count_as_lost() -> None:
     quality = teleop.tracking_quality()
     teleop.disconnect()
     assert (quality.ticks, quality.tracked_ticks) == (25, 17)
+
+
+def test_the_scripted_operator_stands_where_the_teleop_thinks_the_headset_is() -> None:
+    # The scripted operator plans in robot world and sends headset-frame frames; the teleop
+    # maps them back with its own operator placement. Wherever the headset is placed, the
+    # hands then land on the same world positions, so the robot gets the same command.
+    human = []
+    for translation, yaw in (((-0.2, 0.0, -0.25), 0.0), ((0.3, 0.2, -0.1), 0.4)):
+        cfg = DexTeleopQuestConfig(operator_translation=translation, operator_yaw=yaw)
+        teleop = DexTeleopQuest(cfg)
+        teleop.prepare_episode(nominal_layout("ball_assembly"))
+        teleop.connect()
+        for _ in range(5):
+            teleop.get_action()
+        human.append(teleop.last_step.human_joints.copy())
+        teleop.disconnect()
+    assert np.abs(human[0]).max() > 0.1  # tracked hands, not zeros
+    np.testing.assert_allclose(human[0], human[1], atol=1e-9)

@@ -390,3 +390,13 @@ def test_the_sim_is_there_only_while_connected() -> None:
     assert isinstance(r.sim, BimanualSim)
     r.disconnect()
     assert r.sim is None
+
+
+def test_scene_layout_is_where_the_task_objects_start_and_none_without_a_task() -> None:
+    with DexTeleopBimanual(DexTeleopBimanualConfig(cameras={}, task="ball_assembly")) as robot:
+        layout = robot.scene_layout()
+        assert layout is not None and set(layout) == {"ball", "holder"}
+        # The simulator's own body position of the ball, after the reset.
+        np.testing.assert_allclose(layout["ball"], robot.sim.data.body("ball").xpos, atol=1e-9)
+    with DexTeleopBimanual(DexTeleopBimanualConfig(cameras={})) as robot:
+        assert robot.scene_layout() is None

@@ -133,3 +133,12 @@ def test_move_home_never_exceeds_the_home_speed_and_ends_on_home(monkeypatch) ->
     moves = np.abs(np.diff(np.vstack([q0, *sent]), axis=0)).max(axis=1)
     assert moves.max() <= 0.5 / 30 + 1e-9
     np.testing.assert_allclose(sent[-1], home, atol=1e-12)
+
+
+def test_move_home_at_home_reports_no_move_and_sends_nothing() -> None:
+    with DexTeleopBimanual(DexTeleopBimanualConfig(cameras={})) as robot:
+        sent: list[np.ndarray] = []
+        step = robot.sim.step
+        robot.sim.step = lambda q: (sent.append(np.array(q)), step(q))[1]
+        assert robot.move_home() is False  # already home: nothing to do
+        assert sent == []
