@@ -445,3 +445,35 @@ def test_the_scripted_operator_stands_where_the_teleop_thinks_the_headset_is() -
         teleop.disconnect()
     assert np.abs(human[0]).max() > 0.1  # tracked hands, not zeros
     np.testing.assert_allclose(human[0], human[1], atol=1e-9)
+
+
+class _EpochSource(_QueueSource):
+    """A queue source whose stream restarts (a new page, a seek) before frame ``at``."""
+
+    def __init__(self, frames: list[TrackingFrame | None], at: int) -> None:
+        super().__init__(frames)
+        self.reads, self.at = 0, at
+
+    def read(self, timeout_s: float = 0.0) -> TrackingFrame | None:
+        self.reads += 1
+        if self.reads == self.at + 1:
+            self._epoch += 1
+        return super().read(timeout_s)
+
+
+def test_the_first_frame_of_a_new_stream_is_still_speed_limited() -> None:
+    # A new stream 1.2 s further on in the script, straight after the old one: the smooth
+    # preset's joint speed limit (7.5 rad/s) caps the first new frame at one tick's step,
+    # even though that hand has no previous frame time in the new stream.
+    frames = _scripted_frames(80)
+    cfg = DexTeleopQuestConfig(retarget_preset="dexpilot_pip_smooth", ramp_time_s=0.0)
+    teleop = DexTeleopQuest(cfg, source=_EpochSource([*frames[:20], frames[56]], at=20))
+    teleop.connect()
+    q_tele = []
+    for _ in range(21):
+        teleop.get_action()
+        q_tele.append(teleop.last_step.q_tele.copy())
+    teleop.disconnect()
+    hand = HAND_SLICES["right"]
+    jump = np.abs(q_tele[20][hand] - q_tele[19][hand]).max()
+    assert jump == pytest.approx(7.5 / 30, abs=1e-9)  # capped, and there was more to move
