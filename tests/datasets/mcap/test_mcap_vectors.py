@@ -434,9 +434,15 @@ def test_scan_resumes_after_junk_and_counts_every_bad_chunk(tmp_path) -> None:
     assert topics == ["/tracking/head"] and report.chunks_skipped == 2
 
 
-def test_record_source_polls_with_its_period_and_stops_when_the_replay_ends(tmp_path) -> None:
+def _three_frame_source(wait: bool = False):
+    """A tracking source of three untracked frames, then the end of the stream (None).
+
+    It records each read's timeout; with ``wait`` it sleeps that long, as a live source
+    waits up to its timeout.
+    """
+    import time
+
     from dexteleop.collector.tracking import TrackingSource
-    from dexteleop.datasets.mcap import record_source
 
     head = Pose(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
     none = {s: HandFrame.untracked(s) for s in ("left", "right")}
@@ -452,12 +458,20 @@ def test_record_source_polls_with_its_period_and_stops_when_the_replay_ends(tmp_
 
         def read(self, timeout_s: float = 0.0) -> TrackingFrame | None:
             self.timeouts.append(timeout_s)
+            if wait and timeout_s:
+                time.sleep(timeout_s)
             if self.frames:
                 return self.frames.pop(0)
             self.finished = True
             return None
 
-    src = _Finite()
+    return _Finite()
+
+
+def test_record_source_polls_with_its_period_and_stops_when_the_replay_ends(tmp_path) -> None:
+    from dexteleop.datasets.mcap import record_source
+
+    src = _three_frame_source()
     # duration_s only bounds a wrong loop; the source's end stops it first.
     assert record_source(src, tmp_path / "r.mcap", duration_s=2.0, poll_s=0.02) == 3
     assert src.timeouts == [0.02] * 4
@@ -542,30 +556,10 @@ def test_record_source_polls_often_by_default(tmp_path) -> None:
     # the 4 s that four reads would wait at a one-second period.
     import time as _time
 
-    from dexteleop.collector.tracking import TrackingSource
     from dexteleop.datasets.mcap import record_source
 
-    head = Pose(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
-    none = {s: HandFrame.untracked(s) for s in ("left", "right")}
-
-    class _Finite(TrackingSource):
-        def __init__(self) -> None:
-            super().__init__()
-            self.frames = [
-                TrackingFrame(i, i, head, none["left"], none["right"], "xr", i) for i in range(3)
-            ]
-            self.finished = False
-
-        def read(self, timeout_s: float = 0.0) -> TrackingFrame | None:
-            if timeout_s:
-                _time.sleep(timeout_s)  # a live source waits up to its timeout
-            if self.frames:
-                return self.frames.pop(0)
-            self.finished = True
-            return None
-
     t0 = _time.monotonic()
-    assert record_source(_Finite(), tmp_path / "r.mcap", duration_s=5.0) == 3
+    assert record_source(_three_frame_source(wait=True), tmp_path / "r.mcap", duration_s=5.0) == 3
     assert _time.monotonic() - t0 < 2.5  # a 1 s period: over 4 s (four reads)
 
 
