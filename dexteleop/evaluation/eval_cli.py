@@ -40,6 +40,7 @@ from dexteleop.evaluation.method_spec import (
 from dexteleop.evaluation.nominal_trajectory import (
     NominalTrajectory,
     load_trajectory,
+    operator_fingerprint,
     record_scripted,
 )
 from dexteleop.evaluation.replay_runner import REPLAY_JACOBIAN, TrialSpec
@@ -258,6 +259,8 @@ class Evaluation:
                 count = len(sources) if sources else self.args.trajectories
                 for k in range(count):
                     path = tdir / f"{_safe(task)}__{_safe(label)}__{k}.npz"
+                    if path.is_file() and not sources:
+                        self._check_cached(path, task, self.args.operator_seed + k, imp)
                     if not path.is_file():
                         t0 = time.perf_counter()
                         if sources:
@@ -282,6 +285,8 @@ class Evaluation:
                                 traj.source,
                                 traj.meta,
                             )
+                        if not sources:
+                            traj.meta["max_ticks"] = self.args.max_ticks
                         traj.save(path)
                         print(
                             f"# trajectory {task} [{label}] #{k}: {traj.ticks} ticks from "
@@ -291,6 +296,28 @@ class Evaluation:
                     paths.append(path)
                 out[(task, label)] = paths
         return out
+
+    def _check_cached(self, path: Path, task: str, seed: int, imp: Any) -> None:
+        """A cached scripted trajectory is reused only if the same operator recorded it.
+
+        A changed script or operator code, seed, imperfections or ``--max-ticks`` makes it
+        stale: a new run records it again; ``--resume`` refuses, since the rows already in
+        ``results.csv`` replayed the old one.
+        """
+        meta = NominalTrajectory.load_npz(path).meta
+        want = operator_fingerprint(task, seed, imp, self.args.tail_s, self.args.fps)
+        got = (meta.get("operator_fingerprint"), meta.get("max_ticks"))
+        if got == (want, self.args.max_ticks):
+            return
+        if self.args.resume:
+            raise ConfigError(
+                f"{path} was recorded by another scripted operator (fingerprint, max_ticks "
+                f"{got}; this run: {(want, self.args.max_ticks)}): the script, operator code, "
+                "seed, imperfections or --max-ticks changed since; rerun without --resume "
+                "in a new --out"
+            )
+        print(f"# {path.name}: recorded by another operator; recording it again", file=sys.stderr)
+        path.unlink()
 
     def specs(self, trajectories: dict[tuple[str, str], list[Path]]) -> list[TrialSpec]:
         """Every trial, ordered by trial index so a partial run stays balanced across methods."""

@@ -15,6 +15,7 @@ Saved as ``.npz`` so that workers (and ``--resume``) load the identical array.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -116,6 +117,24 @@ class NominalTrajectory:
             return cls(header["task"], header["fps"], z["q_tele"], header["source"], header["meta"])
 
 
+def operator_fingerprint(
+    task: str, seed: int, imperfections: OperatorImperfections, tail_s: float, fps: int
+) -> str:
+    """What a scripted recording depends on, hashed: the task's operator script (every
+    keyframe and servo setting), the scripted operator's code, the seed, the imperfections,
+    the tail and the rate. A cached trajectory whose fingerprint differs was recorded by a
+    different operator and must not be replayed as this one."""
+    from dexteleop.collector.scripted_task_operator import nominal_layout, script_for_task
+    from dexteleop.collector.tracking import scripted
+
+    h = hashlib.sha256()
+    h.update(repr(script_for_task(task, nominal_layout(task))).encode())
+    for src in sorted(Path(scripted.__file__).parent.glob("*.py")):
+        h.update(src.read_bytes())
+    h.update(json.dumps([task, seed, dataclasses.asdict(imperfections), tail_s, fps]).encode())
+    return h.hexdigest()[:16]
+
+
 def record_scripted(
     task: str,
     seed: int,
@@ -183,6 +202,7 @@ def record_scripted(
             "imperfections": dataclasses.asdict(imperfections),
             "tail_s": tail_s,
             "recording_stages": stages,
+            "operator_fingerprint": operator_fingerprint(task, seed, imperfections, tail_s, fps),
         },
     )
 

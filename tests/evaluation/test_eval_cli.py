@@ -98,3 +98,28 @@ def test_ray_executor_in_local_mode_gives_the_serial_results(tmp_path: Path) -> 
     ray_rows, serial_rows = by_key(ray_out), by_key(serial_out)
     assert len(ray_rows) == 4
     assert ray_rows == serial_rows
+
+
+def test_a_cached_trajectory_from_another_operator_is_recorded_again_or_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from dexteleop.evaluation.nominal_trajectory import NominalTrajectory
+
+    out = tmp_path / "eval"
+    args = _args(out, "--trials", "1", "--methods", "none", "--no-plots")
+    assert main(args) == 0
+    path = out / "trajectories" / "ball_assembly__default__0.npz"
+    good = NominalTrajectory.load_npz(path)
+    assert len(good.meta["operator_fingerprint"]) == 16 and good.meta["max_ticks"] == 45
+    # As if the operator script or code had changed since the trajectory was recorded.
+    stale = NominalTrajectory(good.task, good.fps, good.q_tele + 0.01, good.source,
+                              {**good.meta, "operator_fingerprint": "0" * 16})  # fmt: skip
+    stale.save(path)
+    capsys.readouterr()
+    assert main([*args, "--resume"]) == 2  # rows already replayed the old one: refused
+    assert "another scripted operator" in capsys.readouterr().err
+    (out / "results.csv").unlink()
+    assert main(args) == 0  # a new run records it again instead of replaying the stale one
+    again = NominalTrajectory.load_npz(path)
+    assert again.meta["operator_fingerprint"] == good.meta["operator_fingerprint"]
+    assert (again.q_tele == good.q_tele).all()
