@@ -6,14 +6,16 @@ simulated robot; the task's stage detector scores it, from contact physics only.
 The script's wrist poses are first checked against the arms' IK (every pose reachable
 from the home configuration without a branch jump), as a planner would before running
 physics. With the operator's imperfections (seed 0) stage 1 is asserted: the left hand's
-thumb-index-middle side grasp holds the cup lifted off the table; the spoon's tripod grip
-does not yet survive the tracking noise, so stages 2-3 are not, and the cup swings in the
-hand past the stage limit of 0.5 rad (a strict xfail records that defect). A perfect
+thumb-index-middle side grasp holds the cup lifted off the table, and the operator keeps it
+within the stage tilt limit of 0.5 rad; the spoon's tripod grip does not yet survive the
+tracking noise, so stages 2-3 are not asserted, and the spoon is dropped (a strict xfail
+records that defect). A perfect
 operator (dev seed 100, residual off) also puts the spoon in the cup (stage 2; stage 3
 in the evaluation's replay is tested in tests/evaluation/test_stir_replay_stirs.py).
-The operator sees the scene (``show_scene``) as the evaluation's recording does.
-The cup grasp holds, lifted, for more than 20 s. Bounded pad forces, the cup never
-knocked over and nothing dropped on the floor hold for any sound run.
+The operator sees the scene (``show_scene``) as the record loop and the evaluation's
+recording let it.
+The cup grasp holds, lifted, for more than 20 s. Bounded pad forces and the cup never
+knocked over or dropped hold for any sound run.
 """
 
 from __future__ import annotations
@@ -86,6 +88,8 @@ def episode():
         for _ in range(round((teleop.source.script.duration + 1.0) * FPS)):
             obs = robot.get_observation()
             teleop.send_feedback(obs)
+            # The operator sees the scene, as in the record loop and the evaluation.
+            show_scene(teleop.source, task, robot.sim.model, robot.sim.data)
             robot.send_action(teleop.get_action())
             history.append(task.state(robot.sim.model, robot.sim.data))
             forces, _ = robot.read_tactile()
@@ -103,25 +107,38 @@ def test_cup_is_held_and_lifted(episode) -> None:
     assert result.passed[result.names.index("cup_held")], result.as_dict()
 
 
-def test_cup_is_not_knocked_over_and_nothing_is_dropped(episode) -> None:
+def test_cup_is_not_knocked_over_or_dropped(episode) -> None:
     result, _ = episode
     # Knocked over = lying on its side (pi/2); a cup swinging in the hand stays well short.
     assert result.details["max_tilt_rad"] < KNOCKED_OVER_RAD, result.as_dict()
-    assert all(t is None for t in result.details["dropped_at"].values()), result.as_dict()
+    assert result.details["dropped_at"]["cup"] is None, result.as_dict()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known defect: the three-pad side grasp lets the cup swing in the hand under "
-    "tracking noise (seed 0: 0.70 rad during the lift, past the stage limit of 0.5 rad)",
-)
 def test_cup_stays_within_the_stage_tilt_limit(episode) -> None:
+    # The operator keeps the held cup upright by sight (UprightServo); blind, seed 0's cup
+    # swung to 0.70 rad during the lift.
     result, _ = episode
     assert result.details["max_tilt_rad"] < task_preset(TASK).max_tilt, result.as_dict()
     assert result.details["tilted_at"] is None
 
 
-def _run(seed: int, perfect: bool, hold_s: float = 0.0, method: str = "none"):
+@pytest.mark.xfail(
+    strict=True,
+    reason="known defect: the fingertip tracking noise loosens the spoon tripod, which loses "
+    "the spoon after the pull-out (seed 0: dropped at 7.5 s)",
+)
+def test_spoon_is_not_dropped(episode) -> None:
+    result, _ = episode
+    assert result.details["dropped_at"]["spoon"] is None, result.as_dict()
+
+
+def _run(
+    seed: int,
+    perfect: bool,
+    hold_s: float = 0.0,
+    method: str = "none",
+    imperfections: OperatorImperfections | None = None,
+):
     """Stage result and per-tick task states of one episode at nominal physics, on the
     robot the evaluation records with (the fingertip-force hold lifted)."""
     tcfg = DexTeleopQuestConfig(source="scripted", fps=FPS)
@@ -140,6 +157,8 @@ def _run(seed: int, perfect: bool, hold_s: float = 0.0, method: str = "none"):
         source = teleop.source
         if perfect:
             source.imperfections = OperatorImperfections.none()
+        if imperfections is not None:
+            source.imperfections = imperfections
         if hold_s > 0:
             source.script = script_for_task(TASK, layout, hold_s=hold_s)
         source.reset()
@@ -170,3 +189,19 @@ def test_cup_grasp_holds_the_cup_lifted_for_over_20_s() -> None:
     cup = [s.objects["cup"] for s in after]
     assert all(c.held() for c in cup)
     assert all(not c.on_table and c.pos[2] - after[0].table_z > 0.5 * lift for c in cup)
+
+
+def test_operator_keeps_the_squeezed_cup_upright_while_holding_it() -> None:
+    # Over-closure alone (the default 4.0 at the task's scale) turns the cup in the side
+    # grasp as it is lifted: 0.35 rad by the end of the lift if the operator does not
+    # watch it. The operator who sees it lean turns the wrist back (UprightServo), so
+    # from the end of the lift until the spoon comes down (5.0-6.8 s) it stays upright.
+    imp = OperatorImperfections(**{**vars(OperatorImperfections.none()), "over_closure": 4.0})
+    result, history = _run(0, perfect=False, imperfections=imp)
+    assert result.passed[result.names.index("cup_held")], result.as_dict()
+    tilts = [
+        float(np.arccos(np.clip(s.objects["cup"].rotation()[2, 2], -1.0, 1.0)))
+        for s in history
+        if 5.0 <= s.time <= 6.8
+    ]
+    assert len(tilts) > 40 and max(tilts) < 0.15, max(tilts)

@@ -38,6 +38,7 @@ import numpy as np
 from dexteleop.collector.record.episode_control import EpisodeControl
 from dexteleop.collector.record.frame_sink import FrameSink, PendingFrame
 from dexteleop.collector.record.status_line import RecordStatus, StatusLine
+from dexteleop.collector.scripted_task_operator import show_scene
 from dexteleop.datasets.dataset_schema import FORCE_KEYS, JOINT_KEYS
 from dexteleop.datasets.episode_writer import EpisodeWriter, SavedEpisode
 from dexteleop.datasets.teleop_step import TeleopStep
@@ -469,6 +470,11 @@ class RecordLoop:
             obs = self.robot.get_observation()
         t1 = c()
         self.teleop.send_feedback(obs)
+        sim = getattr(self.robot, "sim", None)
+        if sim is not None and hasattr(self.teleop, "source"):
+            # A scripted operator sees the simulated scene, as the evaluation's recording
+            # lets it (a no-op for other sources and tasks).
+            show_scene(self.teleop.source, sim.task, sim.model, sim.data)
         action = self.teleop.get_action()
         t2 = c()
         step = getattr(self.teleop, "last_step", None)

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from dexteleop.collector.tracking.scripted.human_hand_model import GraspParams
 from dexteleop.collector.tracking.scripted.tip_servo import TipServo
+from dexteleop.collector.tracking.scripted.upright_servo import UprightServo
 from dexteleop.collector.tracking.tracking_frame import Pose
 from dexteleop.errors import ConfigError
 from dexteleop.robots.models.sharpa_wave_constants import SIDES, Side
@@ -71,12 +72,15 @@ class OperatorScript:
             ``over_closure`` is calibrated on Ball Assembly (scale 1).
         tip_servo: optional operator vision (see :class:`TipServo`): the operator
             corrects the spoon hand from the seen cup and spoon tip.
+        upright_servo: optional operator vision (see :class:`UprightServo`): the
+            operator keeps the held cup upright from its seen tilt.
     """
 
     hands: dict[Side, Sequence[HandKeyframe]]
     name: str = "script"
     over_closure_scale: float = 1.0
     tip_servo: TipServo | None = None
+    upright_servo: UprightServo | None = None
 
     def __post_init__(self) -> None:
         for side, kfs in self.hands.items():

@@ -21,6 +21,7 @@ from dexteleop.collector.tracking.scripted.human_hand_model import HumanHandMode
 from dexteleop.collector.tracking.scripted.operator_imperfections import OperatorImperfections
 from dexteleop.collector.tracking.scripted.operator_script import OperatorScript
 from dexteleop.collector.tracking.scripted.tip_servo import TipServo
+from dexteleop.collector.tracking.scripted.upright_servo import UprightServo
 from dexteleop.collector.tracking.tracking_frame import HandFrame, Pose, TrackingFrame
 from dexteleop.collector.tracking.tracking_source import TrackingSource
 from dexteleop.errors import ConfigError
@@ -102,6 +103,8 @@ class ScriptedOperator(TrackingSource):
         self._pending: TrackingFrame | None = None
         self._servo_offset = np.zeros(3)
         self._servo_on = False
+        self._upright = np.zeros(3)
+        self._upright_on = False
         self._seen: tuple[NDArray, NDArray, NDArray] | None = None
         self._reset_order()
 
@@ -140,6 +143,9 @@ class ScriptedOperator(TrackingSource):
         servo = self.script.tip_servo
         if servo is not None and side == servo.side:
             wrist = self._servo(servo, side, t, wrist)
+        upright = self.script.upright_servo
+        if upright is not None and side == upright.side:
+            wrist = self._keep_upright(upright, side, t, wrist)
         # Over-closure: ramps in with the closure, so an open hand is not affected.
         extra = imp.over_closure * self.script.over_closure_scale * min(1.0, grasp.closure / 0.2)
         grasp = grasp.with_closure(grasp.closure + extra)
@@ -178,6 +184,16 @@ class ScriptedOperator(TrackingSource):
         if not self._servo_on:
             return wrist
         return Pose(wrist.position + self._servo_offset, wrist.quat_wxyz)
+
+    def _keep_upright(self, servo: UprightServo, side: Side, t: float, wrist: Pose) -> Pose:
+        """The scripted wrist turned by the operator's seen-tilt correction."""
+        if self._seen is not None and self.script.label_at(side, t) in servo.labels:
+            self._upright_on = True
+            self._upright = servo.step(self._upright, self._seen[1], 1.0 / self.rate_hz)
+        if not self._upright_on:
+            return wrist
+        pos, R = servo.apply(self._upright, wrist.position, quat_to_matrix(wrist.quat_wxyz))
+        return Pose(pos, matrix_to_quat(R))
 
     def _head(self) -> Pose:
         # Small head sway (about 5 mm), drawn every sample.

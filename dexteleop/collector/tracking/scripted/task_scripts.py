@@ -2,9 +2,11 @@
 
 Like a person looking at the table, the scripts only use where the objects start (and
 where they should go); they never read the simulator. The one exception is Stir in
-Cup's optional operator vision (``TipServo``): while dipping and stirring, the operator
-corrects the spoon hand from the seen cup and spoon tip, given to the scripted operator
-each tick through ``ScriptedOperator.observe``, as a person's eyes would. Positions
+Cup's optional operator vision: while dipping and stirring, the operator corrects the
+spoon hand from the seen cup and spoon tip (``TipServo``), and while holding the cup
+keeps it upright from its seen tilt (``UprightServo``); what is seen is given to the
+scripted operator each tick through ``ScriptedOperator.observe``, as a person's eyes
+would. Positions
 are in the robot world (Z up, X forward, Y left), m; times in s.
 """
 
@@ -25,6 +27,7 @@ from dexteleop.collector.tracking.scripted.robot_hand_preview import (
     RobotHandPreview,
 )
 from dexteleop.collector.tracking.scripted.tip_servo import TipServo
+from dexteleop.collector.tracking.scripted.upright_servo import UprightServo
 from dexteleop.errors import ConfigError
 from dexteleop.robots.models.sharpa_wave_constants import Side
 from dexteleop.spatial import quat_to_matrix
@@ -331,8 +334,9 @@ def stir_in_cup_script(
         speed: >1 moves faster (all phase durations divided by it).
         hold_s: extra time the cup stays lifted after the spoon is out, s.
         vision: the operator corrects the spoon hand from the seen cup and tip while
-            dipping and stirring (:class:`TipServo`; needs ``ScriptedOperator.observe``
-            each tick); False follows the planned path open loop.
+            dipping and stirring (:class:`TipServo`) and keeps the lifted cup upright
+            (:class:`UprightServo`); needs ``ScriptedOperator.observe`` each tick. False
+            follows the planned path open loop.
     """
     cup = _vec(cup_position, "cup_position")
     spoon = _vec(spoon_grasp_position, "spoon_grasp_position")
@@ -439,7 +443,10 @@ def stir_in_cup_script(
     t_end = t + 0.8 + hold_s
     if hold_s > 0:
         right_steps.append((t_end, S(over_tip), qs, tripod, "hold"))
-    left_steps.append((t_end, L(lifted), ql, cup_grip, "hold"))
+    # The cup is held still from when the spoon comes over it ("steady"): the operator's
+    # eyes are on the spoon then (the upright correction is frozen, see below).
+    left_steps.append((6.6, L(lifted), ql, cup_grip, "hold"))
+    left_steps.append((t_end, L(lifted), ql, cup_grip, "steady"))
     hands: dict[Side, list[HandKeyframe]] = {
         "left": [_kf(tt * d, p, qq, g, lab) for tt, p, qq, g, lab in left_steps],
         "right": [_kf(tt * d, p, qq, g, lab) for tt, p, qq, g, lab in right_steps],
@@ -452,9 +459,17 @@ def stir_in_cup_script(
         (float(cup_axis[0]), float(cup_axis[1]), float(cup_axis[2])),
         tuple(float(v) for v in stir_c - np.asarray(S(stir_c))),
     )
+    # The operator watches the cup in the other hand too and, from the lift until the
+    # spoon comes over it, turns that wrist about the grasp to keep it upright (see
+    # UprightServo): the side grasp's thumb presses ~4 cm above the fingers, so the
+    # squeeze turns the cup in it. While stirring the correction is held: steering the cup
+    # then (dev seeds 0-1, perfect operator, dexteleop in the loop) cut the stirring from
+    # 3.0 turns to 1.5.
+    upright = UprightServo("left", ("lift", "hold"), tuple(float(v) for v in centre))
     return OperatorScript(
         hands,
         "stir_in_cup",
         over_closure_scale=STIR_OVER_CLOSURE_SCALE,
         tip_servo=servo if vision else None,
+        upright_servo=upright if vision else None,
     )

@@ -108,7 +108,9 @@ def test_https_with_the_kept_self_signed_certificate(source, tmp_path, frames):
     ctx = ssl.create_default_context(cafile=str(cert))
     ctx.check_hostname = False  # the test connects by IP, the cert names this host
     url = f"wss://127.0.0.1:{source.server.https_port}/ws?token={source.token}"
-    with ws_client.connect(url, ssl=ctx) as ws:
+    # A generous handshake timeout: the TLS handshake once took over the default 10 s on a
+    # loaded 2-core machine; this test is about the certificate, not about speed.
+    with ws_client.connect(url, ssl=ctx, open_timeout=30) as ws:
         ws.send(encode_frame_message(frames[0]))
         assert _wait(lambda: source.status().frames_accepted == 1)
     with pytest.raises(InvalidStatus) as e:
