@@ -285,8 +285,6 @@ class Evaluation:
                                 traj.source,
                                 traj.meta,
                             )
-                        if not sources:
-                            traj.meta["max_ticks"] = self.args.max_ticks
                         traj.save(path)
                         print(
                             f"# trajectory {task} [{label}] #{k}: {traj.ticks} ticks from "
@@ -304,17 +302,16 @@ class Evaluation:
         stale: a new run records it again; ``--resume`` refuses, since the rows already in
         ``results.csv`` replayed the old one.
         """
-        meta = NominalTrajectory.load_npz(path).meta
-        want = operator_fingerprint(task, seed, imp, self.args.tail_s, self.args.fps)
-        got = (meta.get("operator_fingerprint"), meta.get("max_ticks"))
-        if got == (want, self.args.max_ticks):
+        a = self.args
+        got = NominalTrajectory.load_npz(path).meta.get("operator_fingerprint")
+        want = operator_fingerprint(task, seed, imp, a.tail_s, a.fps, a.max_ticks)
+        if got == want:
             return
-        if self.args.resume:
+        if a.resume:
             raise ConfigError(
-                f"{path} was recorded by another scripted operator (fingerprint, max_ticks "
-                f"{got}; this run: {(want, self.args.max_ticks)}): the script, operator code, "
-                "seed, imperfections or --max-ticks changed since; rerun without --resume "
-                "in a new --out"
+                f"{path} was recorded by another scripted operator (fingerprint {got}; this "
+                f"run: {want}): the script, operator code, seed, imperfections or "
+                "--max-ticks changed since; rerun without --resume in a new --out"
             )
         print(f"# {path.name}: recorded by another operator; recording it again", file=sys.stderr)
         path.unlink()

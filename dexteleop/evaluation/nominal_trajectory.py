@@ -118,12 +118,17 @@ class NominalTrajectory:
 
 
 def operator_fingerprint(
-    task: str, seed: int, imperfections: OperatorImperfections, tail_s: float, fps: int
+    task: str,
+    seed: int,
+    imperfections: OperatorImperfections,
+    tail_s: float,
+    fps: int,
+    max_ticks: int | None,
 ) -> str:
     """What a scripted recording depends on, hashed: the task's operator script (every
     keyframe and servo setting), the scripted operator's code, the seed, the imperfections,
-    the tail and the rate. A cached trajectory whose fingerprint differs was recorded by a
-    different operator and must not be replayed as this one."""
+    the tail, the rate and the tick cap. A cached trajectory whose fingerprint differs was
+    recorded by a different operator and must not be replayed as this one."""
     from dexteleop.collector.scripted_task_operator import nominal_layout, script_for_task
     from dexteleop.collector.tracking import scripted
 
@@ -131,7 +136,9 @@ def operator_fingerprint(
     h.update(repr(script_for_task(task, nominal_layout(task))).encode())
     for src in sorted(Path(scripted.__file__).parent.glob("*.py")):
         h.update(src.read_bytes())
-    h.update(json.dumps([task, seed, dataclasses.asdict(imperfections), tail_s, fps]).encode())
+    h.update(
+        json.dumps([task, seed, dataclasses.asdict(imperfections), tail_s, fps, max_ticks]).encode()
+    )
     return h.hexdigest()[:16]
 
 
@@ -202,7 +209,10 @@ def record_scripted(
             "imperfections": dataclasses.asdict(imperfections),
             "tail_s": tail_s,
             "recording_stages": stages,
-            "operator_fingerprint": operator_fingerprint(task, seed, imperfections, tail_s, fps),
+            "max_ticks": max_ticks,
+            "operator_fingerprint": operator_fingerprint(
+                task, seed, imperfections, tail_s, fps, max_ticks
+            ),
         },
     )
 

@@ -420,6 +420,7 @@ def stir_in_cup_script(
         (4.2, L(grip), ql, cup_grip, "grip"),
         (5.0, L(lifted), ql, cup_grip, "lift"),
     ]
+    t_over_cup = 6.6  # the spoon arrives over the cup [s]
     right_steps = [
         (0.0, rest_position("right"), rest_q, OPEN, "start"),
         (0.5, rest_position("right"), rest_q, OPEN, "start"),
@@ -428,7 +429,7 @@ def stir_in_cup_script(
         (3.5, R(spoon), qr, tripod, "pinch"),
         (3.8, R(spoon), qr, tripod, "hold"),
         (4.8, R(spoon + out), qr, tripod, "pull out"),
-        (6.6, S(over_tip), qs, tripod, "transport"),
+        (t_over_cup, S(over_tip), qs, tripod, "transport"),
         (7.4, S(stir_c + [loop_radius, 0.0, 0.0]), qs, tripod, "dip"),
     ]
     t = 7.4
@@ -445,7 +446,7 @@ def stir_in_cup_script(
         right_steps.append((t_end, S(over_tip), qs, tripod, "hold"))
     # The cup is held still from when the spoon comes over it ("steady"): the operator's
     # eyes are on the spoon then (the upright correction is frozen, see below).
-    left_steps.append((6.6, L(lifted), ql, cup_grip, "hold"))
+    left_steps.append((t_over_cup, L(lifted), ql, cup_grip, "hold"))
     left_steps.append((t_end, L(lifted), ql, cup_grip, "steady"))
     hands: dict[Side, list[HandKeyframe]] = {
         "left": [_kf(tt * d, p, qq, g, lab) for tt, p, qq, g, lab in left_steps],
