@@ -15,8 +15,12 @@ to show where drops come from.
 
 Usage::
 
-    python benchmarks/bench_record.py [--seconds 60] [--viewer none rrd display] [--sync]
-        [--no_realtime] [--helper_nice 5]
+    python benchmarks/bench_record.py [--seconds 60] [--episodes 1] [--viewer none rrd display]
+        [--sync] [--no_realtime] [--helper_nice 5]
+
+``--episodes N`` records N consecutive episodes in one session (what a user's session
+does: encoder and viewer start-up fall in the first) and reports each one's dropped
+ticks and drop events (``episodes``); the other per-run figures are the first episode's.
 
 JSON goes to ``benchmarks/results/record.json`` (``--output``).
 """
@@ -68,7 +72,8 @@ def _ms(values: list[float]) -> dict[str, float]:
 
 
 def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any]:
-    """One episode of ``args.seconds`` with the given viewer; returns its figures."""
+    """``args.episodes`` episodes of ``args.seconds`` with the given viewer; returns their
+    figures."""
     root = work / f"ds_{viewer}"
     rrd = work / f"{viewer}.rrd" if viewer == "rrd" else None
     cams = {n: SimCameraConfig(args.width, args.height) for n in CAMERA_NAMES[: args.cameras]}
@@ -81,7 +86,7 @@ def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any
             repo_id="local/bench_record",
             root=root,
             fps=args.fps,
-            num_episodes=1,
+            num_episodes=args.episodes,
             episode_time_s=args.seconds,
             reset_time_s=0.0,
         ),
@@ -176,6 +181,16 @@ def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any
             if e["ms"] > 5.0
         ],
         "load_average_1min_before_after": [round(load0[0], 2), round(load1[0], 2)],
+        # Per episode of the session: where its ticks were dropped (s into the episode).
+        "episodes": [
+            {
+                "ticks": e.ticks,
+                "dropped_ticks": e.dropped,
+                "loop_hz": round(e.loop_hz, 3),
+                "drop_events": e.drop_events,
+            }
+            for e in summary.episodes
+        ],
     }
     if rrd is not None:
         out["rrd_bytes"] = rrd.stat().st_size
@@ -186,6 +201,7 @@ def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--episodes", type=int, default=1, help="consecutive episodes per session")
     ap.add_argument("--width", type=int, default=640)
     ap.add_argument("--height", type=int, default=480)
     ap.add_argument("--cameras", type=int, default=3, choices=[0, 1, 2, 3])
@@ -225,7 +241,8 @@ def main() -> None:
     for viewer in args.viewer:
         with tempfile.NamedTemporaryFile(suffix=".json") as tmp:
             child = [sys.executable, __file__, "--one", viewer, "--output", tmp.name]
-            child += ["--seconds", str(args.seconds), "--width", str(args.width)]
+            child += ["--seconds", str(args.seconds), "--episodes", str(args.episodes)]
+            child += ["--width", str(args.width)]
             child += ["--height", str(args.height), "--cameras", str(args.cameras)]
             child += ["--fps", str(args.fps), "--task", args.task] + (["--sync"] * args.sync)
             child += ["--no_realtime"] * args.no_realtime + ["--helper_nice", str(args.helper_nice)]
@@ -238,6 +255,7 @@ def main() -> None:
         "image_size": [args.width, args.height],
         "fps_target": args.fps,
         "episode_s": args.seconds,
+        "episodes_per_session": args.episodes,
         "task": args.task,
         "cameras_rendered": "inside the tick" if args.sync else "render worker process",
         "realtime": not args.no_realtime,

@@ -10,14 +10,15 @@ forces, the spoon tip in the cup frame for Stir in Cup, and the stage result at 
 ``--contacts`` adds every contact of each object: the other geom, its normal force [N]
 and tangential/normal ratio (at the object's friction coefficient the contact slides).
 ``--imperfection KEY=VALUE`` sets one operator imperfection (repeatable), so one error at a
-time can be isolated: ``--no-imperfections --imperfection fingertip_noise_m=0.01``.
+time can be isolated: ``--no-imperfections --imperfection fingertip_error_m=0.011``.
 
 Usage::
 
     python scripts/trace_scripted_episode.py --task stir_in_cup --method none --seed 100
     python scripts/trace_scripted_episode.py --task stir_in_cup --shots 3.0,4.5 --out DIR
     python scripts/trace_scripted_episode.py --seed 0 --contacts --no-imperfections \
-        --imperfection wrist_noise_m=0.003 --imperfection wrist_noise_rad=0.02
+        --imperfection palm_error_m=0.003 --imperfection fingertip_error_m=0.006 \
+        --imperfection joint_angle_error_rad=0.1
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Example (the reported run, see docs/evaluation.md)::
 
     dexteleop-eval --out=outputs/eval --tasks='[ball_assembly,stir_in_cup]' \\
-        --methods='[none,pd,force_tracking,dexteleop]' --trials=100 --workers=2
+        --methods='[none,pd,force_tracking,dexteleop]' --trajectories=5 --trials=20
     python -m dexteleop.cli.eval ...        # same, without the console script
 
 Flags: :class:`~dexteleop.evaluation.eval_config.EvalConfig`; the run:
@@ -15,8 +15,12 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from dexteleop.cli.cli_main import run_cli
+from dexteleop.cli.cli_main import LightFlags, run_cli
 from dexteleop.evaluation.eval_config import EvalConfig
+
+# The config and its package are LeRobot-free (the package imports its modules on use).
+LIGHT_FLAGS = LightFlags(EvalConfig)
+"""Checked before the evaluation (torch, LeRobot, MuJoCo) is imported: every flag."""
 
 
 def _evaluate(cfg: EvalConfig) -> None:
@@ -28,7 +32,13 @@ def _evaluate(cfg: EvalConfig) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``dexteleop-eval``; 0 on success (errors exit with 2, Ctrl-C 130)."""
-    run_cli("dexteleop-eval", EvalConfig, _evaluate, argv)
+    run_cli(
+        "dexteleop-eval",
+        "dexteleop.evaluation.eval_config:EvalConfig",
+        _evaluate,
+        argv,
+        light=LIGHT_FLAGS,
+    )
     return 0
 
 

@@ -8,9 +8,16 @@ Flags: :class:`~dexteleop.policies.rollout_config.DexTeleopRolloutConfig` (``--p
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
-from dexteleop.cli.cli_main import configure_logging, run_cli
-from dexteleop.policies.rollout_config import DexTeleopRolloutConfig
+from dexteleop.cli.cli_main import LightFlags, configure_logging, run_cli
+from dexteleop.policies.rollout_options import RolloutOptions
+
+if TYPE_CHECKING:
+    from dexteleop.policies.rollout_config import DexTeleopRolloutConfig
+
+LIGHT_FLAGS = LightFlags(RolloutOptions, left_out=("env", "policy"))
+"""Checked before LeRobot is imported: all but ``--env.*`` and ``--policy.*``."""
 
 
 def _rollout(cfg: DexTeleopRolloutConfig) -> None:
@@ -26,7 +33,14 @@ def _rollout(cfg: DexTeleopRolloutConfig) -> None:
 def main(argv: Sequence[str] | None = None) -> None:
     """Entry point of ``dexteleop-rollout``."""
     configure_logging()
-    run_cli("dexteleop-rollout", DexTeleopRolloutConfig, _rollout, argv, lerobot_parser=True)
+    run_cli(
+        "dexteleop-rollout",
+        "dexteleop.policies.rollout_config:DexTeleopRolloutConfig",
+        _rollout,
+        argv,
+        lerobot_parser=True,
+        light=LIGHT_FLAGS,
+    )
 
 
 if __name__ == "__main__":

@@ -14,16 +14,41 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from dexteleop.cli.cli_main import run_cli
+from dexteleop.cli.cli_main import LightFlags, run_cli
+from dexteleop.policies.train_options import TrainOptions
+
+if TYPE_CHECKING:
+    from dexteleop.policies.tactile_training import DexTeleopTrainConfig
+
+LIGHT_FLAGS = LightFlags(TrainOptions, left_out=None)
+"""Checked before LeRobot is imported: ``--tactile``, ``--preset``, ``--merged_dir``."""
+
+
+def _train_args(args: list[str]) -> list[str]:
+    from dexteleop.policies.tactile_training import train_args
+
+    return train_args(args)
+
+
+def _train(cfg: DexTeleopTrainConfig) -> Path:
+    from dexteleop.policies.tactile_training import train
+
+    return train(cfg)
 
 
 def main(argv: Sequence[str] | None = None) -> Path:
     """Entry point of ``dexteleop-train``; returns the run's output folder."""
-    from dexteleop.policies.tactile_training import DexTeleopTrainConfig, train, train_args
-
-    args = train_args(sys.argv[1:] if argv is None else argv)
-    out = run_cli("dexteleop-train", DexTeleopTrainConfig, train, args, lerobot_parser=True)
+    out = run_cli(
+        "dexteleop-train",
+        "dexteleop.policies.tactile_training:DexTeleopTrainConfig",
+        _train,
+        list(sys.argv[1:] if argv is None else argv),
+        lerobot_parser=True,
+        light=LIGHT_FLAGS,
+        prepare=_train_args,
+    )
     print(f"dexteleop-train: checkpoints in {out / 'checkpoints'}")
     return out
 

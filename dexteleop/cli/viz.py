@@ -17,7 +17,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from dexteleop.cli.cli_main import run_cli
+from dexteleop.cli.cli_main import LightFlags, run_cli
 from dexteleop.errors import ConfigError
 
 
@@ -49,8 +49,16 @@ class VizConfig:
     f_max: float | None = None
 
 
+LIGHT_FLAGS = LightFlags(VizConfig)
+"""Checked before the dataset and Rerun modules are imported: every flag."""
+
+
 def run(cfg: VizConfig) -> dict[str, object]:
     """View what ``cfg`` names; returns what was logged and where."""
+    if (cfg.mcap is None) == (cfg.repo_id is None or cfg.root is None):
+        raise ConfigError("give either --mcap=FILE or both --repo_id and --root")
+    if cfg.save is None and cfg.mode == "none":
+        raise ConfigError("nothing to show on: give --save=FILE.rrd or --mode=serve/spawn/connect")
     from dexteleop.datasets.dataset_schema import DatasetSchema
     from dexteleop.datasets.episode_viewer import (
         log_dataset_episode,
@@ -59,10 +67,6 @@ def run(cfg: VizConfig) -> dict[str, object]:
     )
     from dexteleop.datasets.rerun_view import RerunView, make_blueprint, open_recording
 
-    if (cfg.mcap is None) == (cfg.repo_id is None or cfg.root is None):
-        raise ConfigError("give either --mcap=FILE or both --repo_id and --root")
-    if cfg.save is None and cfg.mode == "none":
-        raise ConfigError("nothing to show on: give --save=FILE.rrd or --mode=serve/spawn/connect")
     cameras: list[str] = []
     if cfg.mcap is None:
         from lerobot.datasets.dataset_metadata import LeRobotDatasetMetadata
@@ -115,7 +119,7 @@ def _viz(cfg: VizConfig) -> dict[str, object]:
 def main(argv: list[str] | None = None) -> None:
     """Entry point of ``dexteleop-viz``."""
     logging.basicConfig(level=logging.INFO)
-    run_cli("dexteleop-viz", VizConfig, _viz, argv)
+    run_cli("dexteleop-viz", VizConfig, _viz, argv, light=LIGHT_FLAGS)
 
 
 if __name__ == "__main__":

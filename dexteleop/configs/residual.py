@@ -56,6 +56,13 @@ class ResidualConfig:
             paper). Sized to the tracking error: a Quest fingertip error of ~1 cm that
             briefly opens the hand must not release the object, an operator who opens the
             hand further does.
+        release_opening_rad: the operator lets go of what a hand holds once its commanded
+            finger flexion (summed per finger, averaged over the hand's five fingers) has
+            opened this far [rad] below its value at the grasp; the hand's contacts then
+            leave the residual until the operator closes again (half that opening) or the
+            contacts end. :data:`NEVER_RELEASE_OPENING` never (the paper, which does not
+            say how a residual lets go). 0.8 rad is twice the largest drop a hold shows
+            under the headset's tracking error and under a third of a release's.
         window_relax: inside the window, return a fingertip's residual towards the
             operator's command as far as the force stays inside the window (True), or hold
             it (False): the residual is only as large as the window needs.
@@ -123,6 +130,7 @@ class ResidualConfig:
     pad_stiffness: float = 2.5e4
     force_gain: float = 0.5
     hold_margin: float = 0.012
+    release_opening_rad: float = 0.8
     window_relax: bool = True
     torque_stiffness: float = 800.0
     lambda_f: float = 1.0e4
@@ -229,6 +237,10 @@ class ResidualConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ConfigError(f"{name} is {value}; expected a finite value >= 0")
+        if not self.release_opening_rad > 0.0:  # inf allowed: never let go
+            raise ConfigError(
+                f"release_opening_rad is {self.release_opening_rad}; expected > 0 rad (or inf)"
+            )
         if not self.hold_margin >= 0.0:  # inf allowed: unlimited closing
             raise ConfigError(f"hold_margin is {self.hold_margin}; expected a value >= 0 (or inf)")
         if self.load_accel_ticks < 1:
@@ -259,10 +271,13 @@ class ResidualConfig:
 # Closing beyond the operator's command not limited: 1 m is past any fingertip's travel
 # (finite, so that configs stay JSON-serialisable).
 UNLIMITED_HOLD_MARGIN = 1.0
+# Never let go: 100 rad per finger is past any hand's flexion travel (finite, as above).
+NEVER_RELEASE_OPENING = 100.0
 
 # The paper's formulation literally (sec. 3.3, eq. 9-17): Delta q over the arm and hand
 # joints, one constant K_F (and K_tau), the whole force error corrected per tick
-# (alpha = 1), closing not limited, an in-window residual held, l_B not guarded. Its F*,
+# (alpha = 1), closing not limited, no release, an in-window residual held, l_B not
+# guarded. Its F*,
 # tau* are the "target load specifications": the load estimate (see ObjectLoadEstimator).
 PAPER = ResidualConfig(
     residual_joints="arm_hand",
@@ -270,6 +285,7 @@ PAPER = ResidualConfig(
     force_gain=1.0,
     window_relax=False,
     hold_margin=UNLIMITED_HOLD_MARGIN,
+    release_opening_rad=NEVER_RELEASE_OPENING,
     balance_guard=False,
 )
 
@@ -289,6 +305,7 @@ RESIDUAL_PRESETS: dict[str, ResidualConfig] = {
     "dexteleop_alpha1": ResidualConfig(force_gain=1.0),
     "dexteleop_no_relax": ResidualConfig(window_relax=False),
     "dexteleop_no_margin": ResidualConfig(hold_margin=UNLIMITED_HOLD_MARGIN),
+    "dexteleop_no_release": ResidualConfig(release_opening_rad=NEVER_RELEASE_OPENING),
     "force_tracking_arm_hand": ResidualConfig(method="force_tracking", residual_joints="arm_hand"),
 }
 

@@ -1,40 +1,39 @@
-"""Trajectory-replay evaluation of the residual methods (``dexteleop-eval``, paper sec. 4.1)."""
+"""Trajectory-replay evaluation of the residual methods (``dexteleop-eval``, paper sec. 4.1).
 
-from dexteleop.evaluation.aggregation import (
-    Interval,
-    PooledStats,
-    mean_interval,
-    pool_stats,
-    score_stages,
-    wilson_interval,
-)
-from dexteleop.evaluation.method_spec import MethodSpec, operator_imperfections
-from dexteleop.evaluation.nominal_trajectory import (
-    NominalTrajectory,
-    load_trajectory,
-    record_scripted,
-)
-from dexteleop.evaluation.replay_runner import ReplayRunner, TrialOutcome, TrialSpec
-from dexteleop.evaluation.results_store import ResultsStore
-from dexteleop.evaluation.trial_metrics import ForceWindow, TrialTicks, trial_metrics
+Names are imported on first use: ``dexteleop-eval`` checks its flags
+(:mod:`dexteleop.evaluation.eval_config`) before the simulator and LeRobot are loaded.
+"""
 
-__all__ = [
-    "ForceWindow",
-    "Interval",
-    "MethodSpec",
-    "NominalTrajectory",
-    "PooledStats",
-    "ReplayRunner",
-    "ResultsStore",
-    "TrialOutcome",
-    "TrialSpec",
-    "TrialTicks",
-    "load_trajectory",
-    "mean_interval",
-    "operator_imperfections",
-    "pool_stats",
-    "record_scripted",
-    "score_stages",
-    "trial_metrics",
-    "wilson_interval",
-]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "Interval": "dexteleop.evaluation.aggregation",
+    "PooledStats": "dexteleop.evaluation.aggregation",
+    "mean_interval": "dexteleop.evaluation.aggregation",
+    "pool_stats": "dexteleop.evaluation.aggregation",
+    "score_stages": "dexteleop.evaluation.aggregation",
+    "wilson_interval": "dexteleop.evaluation.aggregation",
+    "MethodSpec": "dexteleop.evaluation.method_spec",
+    "operator_imperfections": "dexteleop.evaluation.method_spec",
+    "NominalTrajectory": "dexteleop.evaluation.nominal_trajectory",
+    "load_trajectory": "dexteleop.evaluation.nominal_trajectory",
+    "record_scripted": "dexteleop.evaluation.nominal_trajectory",
+    "ReplayRunner": "dexteleop.evaluation.replay_runner",
+    "TrialOutcome": "dexteleop.evaluation.replay_runner",
+    "TrialSpec": "dexteleop.evaluation.replay_runner",
+    "ResultsStore": "dexteleop.evaluation.results_store",
+    "ForceWindow": "dexteleop.evaluation.trial_metrics",
+    "TrialTicks": "dexteleop.evaluation.trial_metrics",
+    "trial_metrics": "dexteleop.evaluation.trial_metrics",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -10,6 +10,9 @@ No I/O and no simulator: rows in, numbers out. Conventions:
 - Success rates get a Wilson score interval; the mean force gets a Student-t interval over
   the per-trial means (ticks within a trial are strongly autocorrelated, trials are the
   independent units).
+- Over several demonstrations (operators) the pooled rate's interval is a two-stage
+  (cluster) bootstrap: operators are resampled, then trials within each, so the interval
+  holds the spread between operators as well as between trials.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import math
 from collections.abc import Iterable, Sequence
 from typing import NamedTuple
 
+import numpy as np
 from scipy import stats
 
 Z_95 = 1.959963984540054  # two-sided 95 % standard normal quantile
@@ -97,3 +101,28 @@ def mean_interval(values: Sequence[float], confidence: float = 0.95) -> Interval
     var = sum((x - mean) ** 2 for x in xs) / (n - 1)
     half = float(stats.t.ppf(0.5 + confidence / 2, n - 1)) * math.sqrt(var / n)
     return Interval(mean, mean - half, mean + half)
+
+
+def cluster_bootstrap_interval(
+    clusters: Sequence[Sequence[bool]], draws: int = 4000, seed: int = 0, level: float = 0.95
+) -> Interval:
+    """Pooled success rate over ``clusters`` (one list of trial outcomes per operator) with
+    a two-stage bootstrap percentile interval: resample the operators with replacement,
+    then each resampled operator's trials with replacement (deterministic from ``seed``)."""
+    groups = [np.asarray(c, dtype=float) for c in clusters if len(c)]
+    if not groups:
+        return Interval(math.nan, math.nan, math.nan)
+    value = float(np.concatenate(groups).mean())
+    rng = np.random.default_rng(seed)
+    m = len(groups)
+    stats_ = np.empty(draws)
+    for b in range(draws):
+        picks = rng.integers(0, m, m)
+        total = n = 0.0
+        for i in picks:
+            g = groups[i]
+            total += g[rng.integers(0, g.size, g.size)].sum()
+            n += g.size
+        stats_[b] = total / n
+    lo, hi = np.quantile(stats_, [(1 - level) / 2, (1 + level) / 2])
+    return Interval(value, float(lo), float(hi))

@@ -1,9 +1,11 @@
 """The flags of ``dexteleop-eval`` (a draccus config, LeRobot's ``--key=value`` style).
 
-Seeds of the reported run: tuning used operator seeds 0-4 and 100-104 (the operator's
-over-closure calibration, ``studies/operator_calibration/calibrate_operator.py``), both at
-nominal physics; the tests use physics seed 0. The reported run uses none of them
-(docs/evaluation.md, "Honesty").
+Seeds of the reported run: development used operator seeds 0-4, 100-104 and 1000-1049
+(the over-closure calibration and the operator's scripts), the held-out demonstration
+yield operator seeds 2000-2019, all at nominal physics; the tests use physics seed 0 and
+earlier reports physics seed 1. The reported run draws its demonstrations from operator
+seed 3000 on and its physics from seed 2, none of them used before (docs/evaluation.md,
+"Honesty").
 """
 
 from __future__ import annotations
@@ -11,12 +13,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from dexteleop.configs.residual import RESIDUAL_PRESETS
 from dexteleop.errors import ConfigError
 
 DEFAULT_TASKS = ("ball_assembly", "stir_in_cup")
 DEFAULT_METHODS = ("none", "pd", "force_tracking", "dexteleop")
-REPORT_OPERATOR_SEED = 200
-REPORT_PHYSICS_SEED = 1
+REPORT_OPERATOR_SEED = 3000
+REPORT_PHYSICS_SEED = 2
 # Where trials run (``dexteleop.evaluation.trial_executors``).
 EXECUTORS: tuple[str, ...] = ("process", "serial", "ray")
 
@@ -35,11 +38,16 @@ class EvalConfig:
         trials: trial indices per trajectory.
         first_trial: first trial index.
         physics_seed: seed of every trial's physics draw.
-        trajectories: scripted trajectories per task (trajectory k uses operator seed + k).
+        trajectories: scripted demonstrations (operators) per task.
         trajectory: recorded trajectories to replay instead, ``[TASK=]PATH`` (.npz,
             headset or episode .mcap, or a dexteleop dataset).
         episode: dataset episode for ``trajectory``.
-        operator_seed: scripted operator seed of trajectory 0.
+        operator_seed: first scripted operator seed.
+        choose: record successive operator seeds and keep those that pass every stage, as
+            an operator records a failed demonstration again (false: trajectory k is
+            operator seed + k as recorded).
+        choose_tries: recordings per demonstration before the best failed one is kept.
+        record_method: the residual in the loop while demonstrations are recorded.
         operator: scripted operator imperfections, ``KEY=VALUE`` (e.g. ``over_closure=0.3``,
             ``latency=0.08``, ``scale=2``).
         imperfections: the scripted operator's imperfections on (false: a perfect operator).
@@ -62,13 +70,16 @@ class EvalConfig:
     tasks: list[str] = field(default_factory=lambda: list(DEFAULT_TASKS))
     methods: list[str] = field(default_factory=lambda: list(DEFAULT_METHODS))
     overrides: list[str] = field(default_factory=list)
-    trials: int = 100
+    trials: int = 20
     first_trial: int = 0
     physics_seed: int = REPORT_PHYSICS_SEED
-    trajectories: int = 1
+    trajectories: int = 5
     trajectory: list[str] = field(default_factory=list)
     episode: int = 0
     operator_seed: int = REPORT_OPERATOR_SEED
+    choose: bool = True
+    choose_tries: int = 8
+    record_method: str = "dexteleop"
     operator: list[str] = field(default_factory=list)
     imperfections: bool = True
     sweep: str | None = None
@@ -98,6 +109,13 @@ class EvalConfig:
             raise ConfigError(
                 f"--workers={self.workers}, --sweep_trials={self.sweep_trials}, "
                 f"--fps={self.fps}; expected >= 1, >= 0 and 1..1000 Hz"
+            )
+        if self.choose_tries < 1:
+            raise ConfigError(f"--choose_tries={self.choose_tries}; expected >= 1")
+        if self.record_method not in RESIDUAL_PRESETS:
+            raise ConfigError(
+                f"--record_method={self.record_method!r}; expected one of "
+                f"{', '.join(RESIDUAL_PRESETS)}"
             )
         if not self.tasks or not self.methods:
             raise ConfigError(

@@ -15,7 +15,12 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from dexteleop.evaluation.aggregation import mean_interval, pool_stats, wilson_interval
+from dexteleop.evaluation.aggregation import (
+    cluster_bootstrap_interval,
+    mean_interval,
+    pool_stats,
+    wilson_interval,
+)
 from dexteleop.tasks import find_task_spec, task_specs
 
 METHOD_TITLES = {
@@ -72,7 +77,19 @@ def summarize_group(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         vals = [r[f"stage_{i}"] for r in rows if r.get(f"stage_{i}") not in (None, "")]
         if not vals:
             continue
-        stages.append({"stage": i, **_interval(wilson_interval(int(sum(vals)), len(vals)))})
+        entry: dict[str, Any] = {
+            "stage": i,
+            **_interval(wilson_interval(int(sum(vals)), len(vals))),
+        }
+        by_op: dict[int, list[bool]] = defaultdict(list)
+        for r in rows:
+            if r.get(f"stage_{i}") not in (None, ""):
+                by_op[int(r.get("trajectory", 0))].append(bool(r[f"stage_{i}"]))
+        if len(by_op) > 1:
+            # Several operators: the interval must hold their spread too.
+            entry["per_operator"] = {k: sum(v) / len(v) for k, v in sorted(by_op.items())}
+            entry["cluster_ci95"] = _interval(cluster_bootstrap_interval(list(by_op.values())))
+        stages.append(entry)
     pooled = pool_stats(
         (r["thumb_force_n"], r["thumb_force_mean"], r["thumb_force_std"]) for r in rows
     )
@@ -118,9 +135,51 @@ def summarize(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, dict[str
 
 
 def _pct(stage: Mapping[str, Any] | None) -> str:
+    """The rate with its interval: the operators-and-trials one where there are operators."""
     if stage is None or stage["value"] is None:
         return "—"
-    return f"{100 * stage['value']:.0f}% [{100 * stage['low']:.0f}–{100 * stage['high']:.0f}]"
+    ci = stage.get("cluster_ci95", stage)
+    return f"{100 * stage['value']:.0f}% [{100 * ci['low']:.0f}–{100 * ci['high']:.0f}]"
+
+
+def render_operator_table(summary: Mapping[str, Any], operator: str = "default") -> str:
+    """Markdown: stage 1/2/3 success per demonstration (operator) and method."""
+    lines = []
+    for task, methods in summary.get(operator, {}).items():
+        first = next(iter(methods.values()))
+        ops = sorted({k for st in first["stages"] for k in st.get("per_operator", {})}, key=int)
+        if not ops:
+            continue
+        lines += [
+            f"\n**{task_title(task)}** (S1 / S2 / S3 per operator)\n",
+            "| Method | " + " | ".join(f"operator {k}" for k in ops) + " |",
+            "|---|" + "---|" * len(ops),
+        ]
+        for method, s in methods.items():
+            cells = []
+            for k in ops:
+                vals = [st.get("per_operator", {}).get(k) for st in s["stages"]]
+                cells.append(" / ".join("—" if v is None else f"{100 * v:.0f}" for v in vals))
+            lines.append(f"| {METHOD_TITLES.get(method, method)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n" if lines else ""
+
+
+def render_demonstrations(demos: Mapping[str, Any]) -> str:
+    """Markdown: how the demonstrations were chosen, and the yield per task."""
+    if not demos:
+        return ""
+    lines = [
+        "| Scene | recorded with | recordings | passed every stage | yield | chosen seeds |",
+        "|---|---|---|---|---|---|",
+    ]
+    for task, d in demos.items():
+        y = wilson_interval(d["passes"], d["recordings"])
+        lines.append(
+            f"| {task_title(task)} | {d['record_method']} | {d['recordings']} | {d['passes']} | "
+            f"{100 * y.value:.0f}% [{100 * y.low:.0f}–{100 * y.high:.0f}] | "
+            f"{', '.join(str(s) for s in d['chosen_seeds'])} |"
+        )
+    return "\n".join(lines) + "\n"
 
 
 def _force(block: Mapping[str, Any]) -> str:
@@ -181,10 +240,26 @@ def write_report(
     (out_dir / "summary.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
     parts = [
         "# Replay evaluation (paper Table I layout)\n",
-        "Measured: stage success with Wilson 95 % interval; thumb tactile force ‖f‖ mean ± std "
+        "Measured: stage success with its 95 % interval (Wilson; over several operators a "
+        "two-stage bootstrap over operators, then trials); thumb tactile force ‖f‖ mean ± std "
         'over all ticks of all trials (the paper\'s "throughout task execution"). The '
         "in-contact column pools only ticks with ‖f‖ > f_release. Paper: Table I (IsaacSim).\n",
         render_table(summary),
+    ]
+    demos = manifest.get("demonstrations") or {}
+    if demos:
+        parts += [
+            "\n## Demonstrations (chosen as the paper's: recorded again until every stage "
+            "passed; yield = passes per recording, Wilson 95 %)\n",
+            render_demonstrations(demos),
+        ]
+    per_op = render_operator_table(summary)
+    if per_op:
+        parts += [
+            "\n## Per operator (the pooled intervals above resample operators, then trials)\n",
+            per_op,
+        ]
+    parts += [
         "\n## Mechanism metrics (mean over trials, simulator ground truth)\n",
         render_mechanism_table(summary),
     ]

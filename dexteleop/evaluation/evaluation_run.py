@@ -109,6 +109,9 @@ class EvaluationRun:
             "trajectories": a.trajectories,
             "trajectory_files": self.given,
             "operator_seed": a.operator_seed,
+            "choose": a.choose,
+            "choose_tries": a.choose_tries,
+            "record_method": a.record_method,
             "operators": {
                 label: dataclasses.asdict(imp) for label, imp, _ in self.operator_points()
             },
@@ -292,9 +295,27 @@ class EvaluationRun:
         )
         return errors
 
+    def demonstrations(self) -> dict[str, Any]:
+        """Per task the chosen demonstrations' seeds and the yield (passes per recording)."""
+        store = TrajectoryStore(self.out / "trajectories", self.cfg)
+        out: dict[str, Any] = {}
+        for task in self.cfg.tasks:
+            path = store.choice_log(task, DEFAULT_OPERATOR)
+            if path.is_file():
+                log = json.loads(path.read_text())
+                out[task] = {k: log[k] for k in ("record_method", "chosen_seeds", "passes")}
+                out[task]["recordings"] = len(log["tries"])
+                out[task]["yield"] = log["yield"]
+        return out
+
     def report(self, rows: list[dict[str, Any]], errors: int) -> dict[str, Any]:
         """Write ``summary.json``, ``table.md`` and the plots; returns the summary."""
-        manifest = {**self.manifest(), "errors": errors, "trials_in_results": len(rows)}
+        manifest = {
+            **self.manifest(),
+            "errors": errors,
+            "trials_in_results": len(rows),
+            "demonstrations": self.demonstrations(),
+        }
         summary = write_report(self.out, rows, manifest)
         if self.cfg.plots and rows:
             # matplotlib only when plotting (--plots=false, and every worker, go without).

@@ -20,24 +20,17 @@ from dataclasses import dataclass, field
 
 from dexteleop.configs.residual import RESIDUAL_PRESETS, ResidualConfig, residual_preset
 from dexteleop.errors import ConfigError
-from dexteleop.sim_operator.operator_imperfections import OperatorImperfections
+from dexteleop.sim_operator.operator_imperfections import SIZE_FIELDS, OperatorImperfections
 
 OPERATOR_ALIASES: dict[str, str] = {
     "overclosure": "over_closure",
-    "noise": "fingertip_noise_m",
+    "noise": "fingertip_error_m",
     "latency": "latency_s",
+    "share": "own_finger_share",
 }
-# Fields scaled by the ``scale`` operator setting (the time constant and dropout length
-# describe the error's shape, not its size).
-_SCALED_FIELDS = (
-    "fingertip_noise_m",
-    "wrist_noise_m",
-    "wrist_noise_rad",
-    "jitter_m",
-    "drop_probability",
-    "latency_s",
-    "over_closure",
-)
+# Fields scaled by the ``scale`` operator setting (the time constants, shares and dropout
+# length describe the error's shape, not its size).
+_SCALED_FIELDS = SIZE_FIELDS
 
 
 def parse_value(text: str) -> object:
@@ -141,7 +134,7 @@ def operator_imperfections(
                 f"operator setting {key!r} is unknown; valid: scale, "
                 f"{', '.join(sorted(OPERATOR_ALIASES))}, {', '.join(sorted(valid))}"
             )
-        changes[name] = float(value)
+        changes[name] = int(value) if name == "max_retries" else float(value)
     if scale is not None:
         if not scale >= 0:
             raise ConfigError(f"operator scale is {scale}; expected >= 0")

@@ -44,6 +44,9 @@ from dexteleop.tasks.scripted_task_operator import (
 from dexteleop.tracking.mcap.mcap_stream_reader import McapStreamReader
 
 COMMAND_TOPIC = "/teleop/command"
+# Time a recording may run past the script per attempt of a grasp (a retry's detour and
+# the phases it repeats) [s].
+_RETRY_ALLOWANCE_S = 6.0
 
 
 # The robot's fingertip-force hold (``robot.safety``) protects hardware; it is part of no
@@ -130,10 +133,12 @@ def operator_fingerprint(
     tail_s: float,
     fps: int,
     max_ticks: int | None,
+    record_method: str = "none",
 ) -> str:
     """What a scripted recording depends on, hashed: the task's operator script (every
     keyframe and servo setting, and its code), the scripted operator's code, the seed, the
-    imperfections, the tail, the rate, the tick cap and the MuJoCo version (closed loop,
+    imperfections, the tail, the rate, the tick cap, the residual in the loop and the
+    MuJoCo version (closed loop,
     so the simulator's contact numerics shape it). A cached trajectory whose fingerprint
     differs was recorded by a different operator or simulator and must not be replayed as
     this one."""
@@ -144,7 +149,9 @@ def operator_fingerprint(
     for src in [*sources, operator_script_source(task)]:
         h.update(src.read_bytes())
     h.update(
-        json.dumps([task, seed, dataclasses.asdict(imperfections), tail_s, fps, max_ticks]).encode()
+        json.dumps(
+            [task, seed, dataclasses.asdict(imperfections), tail_s, fps, max_ticks, record_method]
+        ).encode()
     )
     return h.hexdigest()[:16]
 
@@ -168,7 +175,8 @@ def record_scripted(
         tail_s: recorded beyond the script's end, so a placed object can settle [s].
         fps: control rate [Hz].
         max_ticks: stop after this many ticks (short smoke runs).
-        residual: the closed loop's residual; ``None`` (the recording protocol) is off.
+        residual: the closed loop's residual; ``None`` is off. Its ``method`` is part of
+            the fingerprint (a demonstration recorded with a residual is another recording).
         on_tick: called as ``on_tick(k, robot, teleop)`` after tick ``k``'s action is sent
             (studies that watch the episode; nothing in the evaluation uses it).
     """
@@ -177,6 +185,7 @@ def record_scripted(
     teleop_cfg.residual = (
         residual if residual is not None else residual_preset("none", control_rate_hz=float(fps))
     )
+    record_method = teleop_cfg.residual.method
     teleop_cfg.scripted.task = task
     teleop_cfg.scripted.seed = seed
     with DexTeleopBimanual(robot_cfg) as robot, DexTeleopQuest(teleop_cfg) as teleop:
@@ -188,19 +197,28 @@ def record_scripted(
         source = teleop.source
         source.imperfections = imperfections
         source.reset()  # rewind the stream: the new errors apply from the first sample
-        ticks = round(fps * (source.script.duration + tail_s))
+        # The episode lasts until the operator is done (retries and waits make it longer
+        # than the script) and the tail has passed, at most a cap.
+        cap = round(
+            fps * (source.script.duration + _RETRY_ALLOWANCE_S * (1 + imperfections.max_retries))
+        )
         if max_ticks is not None:
-            ticks = min(ticks, max_ticks)
-        q = np.empty((ticks, NUM_JOINTS))
-        for k in range(ticks):
+            cap = min(cap, max_ticks)
+        tail = round(fps * tail_s)
+        rows: list[NDArray[np.float64]] = []
+        while len(rows) < cap and tail > 0:
             teleop.send_feedback(robot.get_observation())
             # The operator sees the scene (as a person at the robot would).
             show_scene(source, sim_task, robot.sim.model, robot.sim.data)
             robot.send_action(teleop.get_action())
-            q[k] = teleop.last_step.q_tele
+            rows.append(teleop.last_step.q_tele.copy())
             if on_tick is not None:
-                on_tick(k, robot, teleop)
+                on_tick(len(rows) - 1, robot, teleop)
+            if source.finished:
+                tail -= 1
+        q = np.array(rows)
         stages = robot.episode_metadata().get("stages", {})
+        retries = source.retries
     return NominalTrajectory(
         task,
         float(fps),
@@ -211,9 +229,11 @@ def record_scripted(
             "imperfections": dataclasses.asdict(imperfections),
             "tail_s": tail_s,
             "recording_stages": stages,
+            "retries": retries,
             "max_ticks": max_ticks,
+            "record_method": record_method,
             "operator_fingerprint": operator_fingerprint(
-                task, seed, imperfections, tail_s, fps, max_ticks
+                task, seed, imperfections, tail_s, fps, max_ticks, record_method
             ),
         },
     )

@@ -36,6 +36,7 @@ from dexteleop.datasets.tactile_features import ENV_STATE, TACTILE_NAMES, TACTIL
 from dexteleop.errors import ConfigError
 from dexteleop.policies.dataset_merge import merge_datasets, parse_list_flag
 from dexteleop.policies.tactile_view import TactileTrainingView
+from dexteleop.policies.train_options import TrainOptions
 
 logger = logging.getLogger(__name__)
 
@@ -44,19 +45,12 @@ TRAINING_INFO = "dexteleop_training.json"
 
 
 @dataclass
-class DexTeleopTrainConfig(TrainPipelineConfig):
-    """``lerobot-train``'s config plus the dexteleop options.
-
-    Attributes:
-        tactile: train with the tactile state as ``observation.environment_state``.
-        preset: training flags for a known scale (``dexteleop.configs.train_presets``);
-            applied by :func:`train_args` before parsing, command-line flags win.
-        merged_dir: where several ``--dataset.repo_id=[...]`` datasets are merged.
-    """
-
-    tactile: bool = True
-    preset: str | None = None
-    merged_dir: Path = Path("outputs/datasets")
+class DexTeleopTrainConfig(TrainOptions, TrainPipelineConfig):
+    # LeRobot's config plus TrainOptions; ``--help`` shows this docstring.
+    __doc__ = (
+        "``lerobot-train``'s config plus the dexteleop options.\n"
+        + (TrainOptions.__doc__ or "").split("\n", 1)[1]
+    )
 
 
 def flag_key(arg: str) -> str | None:

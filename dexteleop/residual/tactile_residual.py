@@ -24,6 +24,7 @@ from dexteleop.residual.contact_state import (
     ResidualInputError,
 )
 from dexteleop.residual.object_load import LoadTargets
+from dexteleop.residual.release_intent import ReleaseIntent
 from dexteleop.residual.residual_method import ResidualMethod, make_residual_method
 from dexteleop.residual.residual_problem import (
     JointLimits,
@@ -122,6 +123,7 @@ class TactileResidual:
         self.config = config if config is not None else ResidualConfig()
         self.limits = limits if limits is not None else default_joint_limits()
         self.contact_state = ContactState(self.config, groups)
+        self.release_intent = ReleaseIntent(self.config.release_opening_rad)
         self.method: ResidualMethod = make_residual_method(
             self.config.method, self.config, self.limits
         )
@@ -133,6 +135,7 @@ class TactileResidual:
     def reset(self) -> None:
         """Start a new episode: no contact, no residual, no previous command, zero counters."""
         self.contact_state.reset()
+        self.release_intent.reset()
         self.method.reset()
         self.dq_prev = np.zeros(NUM_JOINTS)
         self.q_cmd_prev = None
@@ -165,6 +168,8 @@ class TactileResidual:
                     f"jacobians have shape {J.shape}; expected ({NUM_FINGERTIPS}, 3, {NUM_JOINTS})"
                 )
         contact = self.contact_state.compute(forces_world, points_world)
+        # The operator opening the hand lets go: its contacts leave the residual.
+        contact = self.release_intent.apply(q_tele, contact)
         if J is not None and not np.isfinite(J).all():
             # A Jacobian row with NaN would poison H; treat those fingertips as not in contact.
             bad = ~np.isfinite(J).all(axis=(1, 2))
@@ -177,6 +182,7 @@ class TactileResidual:
         dq_raw = raw.dq
         held = not np.isfinite(dq_raw).all()
         dq = self.clamp(q_tele, self.dq_prev if held else dq_raw)
+        dq = self.release_intent.keep_open(dq, self.dq_prev)
         q_final = np.minimum(np.maximum(q_tele + dq, self.limits.lower), self.limits.upper)
         self.dq_prev = dq
         self.q_cmd_prev = q_final

@@ -61,6 +61,9 @@ _SPHERE_THUMB_TRAVEL = 0.3
 _THUMB_CACHE: dict[float, tuple[NDArray, NDArray, NDArray]] = {}
 # Hand poses kept per model (each 26 joints: about 1.2 kB).
 _POSE_CACHE_SIZE = 256
+_LONG_FINGERS = ("index", "middle", "ring", "little")
+# Joint angles of a hand shape (:meth:`HumanHandModel.joint_angles`): 4 thumb + 4 x 4 fingers.
+NUM_HAND_ANGLES = 20
 
 
 @dataclass(frozen=True)
@@ -170,7 +173,10 @@ class HumanHandModel:
 
     # -- kinematic chains ------------------------------------------------------------
     def _finger_chain(self, name: str, g: GraspParams) -> tuple[list, list]:
-        spread, mcp, pip, dip = self._finger_angles(name, g)
+        return self._finger_chain_at(name, self._finger_angles(name, g))
+
+    def _finger_chain_at(self, name: str, angles: NDArray | tuple[float, ...]) -> tuple[list, list]:
+        spread, mcp, pip, dip = angles
         L = np.asarray(_FINGER_LENGTHS[name]) * self.scale
         R = _ry(-spread)  # metacarpal frame: splay in the palm plane
         p = np.asarray(_FINGER_BASES[name]) * self.scale
@@ -276,19 +282,60 @@ class HumanHandModel:
             self._poses[key] = hit
         return hit[0].copy(), hit[1].copy(), hit[2].copy()
 
+    def joint_angles(self, grasp: GraspParams) -> NDArray[np.float64]:
+        """(20,) joint angles [rad] of a hand shape: the thumb's (opposition, CMC, MCP, IP)
+        flexion, then per finger (index, middle, ring, little) its (spread, MCP, PIP, DIP).
+
+        The same for both sides (the left hand is the mirrored right hand).
+        """
+        g = grasp.clipped()
+        out = np.empty(NUM_HAND_ANGLES)
+        out[:4] = self._thumb_angles(g)
+        for i, name in enumerate(_LONG_FINGERS):
+            out[4 + 4 * i : 8 + 4 * i] = self._finger_angles(name, g)
+        return out
+
+    def pose_from_angles(
+        self, angles: NDArray[np.float64], side: Side = "right"
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The 26 OpenXR joints in the wrist frame for :meth:`joint_angles`-ordered
+        ``angles`` [rad] (a tracker's estimate of them, for instance).
+
+        Returns:
+            ``(positions (26, 3) m, quats_wxyz (26, 4), radii (26,) m)``.
+        """
+        a = np.asarray(angles, dtype=float)
+        if a.shape != (NUM_HAND_ANGLES,) or not np.isfinite(a).all():
+            raise ConfigError(
+                f"hand joint angles have shape {a.shape}; expected ({NUM_HAND_ANGLES},) finite rad"
+            )
+        return self._pose_at(a, side)
+
+    def chain_tip(self, chain: int, angles: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(3,) tip of one chain (0 thumb, 1 index .. 4 little) for its 4 ``angles`` [rad],
+        right-hand wrist frame [m] (cheaper than a whole pose)."""
+        if chain == 0:
+            return self._thumb_chain(angles)[0][-1]
+        return self._finger_chain_at(_LONG_FINGERS[chain - 1], angles)[0][-1]
+
     def _pose(
         self, g: GraspParams, side: Side
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        return self._pose_at(self.joint_angles(g), side)
+
+    def _pose_at(
+        self, angles: NDArray[np.float64], side: Side
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         P = np.zeros((NUM_OPENXR_JOINTS, 3))
         Rm = np.zeros((NUM_OPENXR_JOINTS, 3, 3))
         radii = np.zeros(NUM_OPENXR_JOINTS)
         Rm[1] = np.eye(3)
         radii[1] = _WRIST_RADIUS * self.scale
-        tps, tRs = self._thumb_chain(self._thumb_angles(g))
+        tps, tRs = self._thumb_chain(angles[:4])
         P[2:6], Rm[2:6] = tps, tRs
         radii[2:6] = np.asarray(_RADII_THUMB) * self.scale
-        for i, name in enumerate(("index", "middle", "ring", "little")):
-            ps, Rs = self._finger_chain(name, g)
+        for i, name in enumerate(_LONG_FINGERS):
+            ps, Rs = self._finger_chain_at(name, angles[4 + 4 * i : 8 + 4 * i])
             k = 6 + 5 * i
             P[k : k + 5], Rm[k : k + 5] = ps, Rs
             radii[k : k + 5] = np.asarray(_RADII_FINGER) * self.scale

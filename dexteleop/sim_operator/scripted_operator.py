@@ -10,18 +10,23 @@ generator is consumed sample by sample in order, whoever reads.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator
+from collections import deque
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from dexteleop.errors import ConfigError
 from dexteleop.models.sharpa_wave_constants import SIDES, Side
-from dexteleop.sim_operator.human_hand_model import HumanHandModel
+from dexteleop.sim_operator.hand_timeline import HandTimeline
+from dexteleop.sim_operator.hand_tracking_error import HandTrackingError, tracked_joint_positions
+from dexteleop.sim_operator.human_hand_model import GraspParams, HumanHandModel
 from dexteleop.sim_operator.operator_imperfections import OperatorImperfections
-from dexteleop.sim_operator.operator_script import OperatorScript
-from dexteleop.sim_operator.tip_servo import TipServo
+from dexteleop.sim_operator.operator_script import GraspCheck, OperatorScript, Settle
+from dexteleop.sim_operator.operator_view import OperatorEyes, SceneView, checked_view
 from dexteleop.sim_operator.upright_servo import UprightServo
+from dexteleop.sim_operator.wrist_correction import WristCorrection
 from dexteleop.spatial import (
     axis_angle_matrix,
     matrix_to_quat,
@@ -33,26 +38,42 @@ from dexteleop.tracking.hand_joints import NUM_OPENXR_JOINTS
 from dexteleop.tracking.tracking_frame import HandFrame, Pose, TrackingFrame
 from dexteleop.tracking.tracking_source import TrackingSource
 
-# How much of the fingertip error each joint gets, from the wrist (small) to the tips.
-_JOINT_NOISE_SCALE = np.array([0.3, 0.0, 0.35, 0.55, 0.8, 1.0] + [0.3, 0.45, 0.65, 0.85, 1.0] * 4)
-# Finger of each OpenXR joint (0 thumb .. 4 little; -1 palm and wrist: no finger offset).
-_JOINT_FINGER = np.array([-1, -1] + [0] * 4 + [f for f in range(1, 5) for _ in range(5)])
-# Separate stream for the per-finger offset, so enabling it changes no other draw.
-_FINGER_BIAS_STREAM = 0xB1A5
-# Mean norm of a 3D isotropic Gaussian is sigma * sqrt(8 / pi).
-_MEAN_NORM_PER_SIGMA = float(np.sqrt(8.0 / np.pi))
+# Separate stream for the tracking error, so the dropouts and head sway keep their draws.
+_TRACKING_STREAM = 0x7AC4
+# A seen point is at rest when it moved less than the operator's visual threshold over
+# this window [s] (about the visual delay: what the operator can judge at a glance).
+_STILL_WINDOW_S = 0.2
 # Head in the headset frame: standing operator, eyes at 1.6 m, looking down at the table.
 HEAD_POSITION_XR = np.array([0.0, 1.6, 0.0])
 HEAD_PITCH_DOWN_RAD = 0.5
 
 
+OPEN_HAND = GraspParams()
+
+
+@dataclass
+class _CheckState:
+    """What a :class:`GraspCheck` remembers: the object's and the hand's heights when the
+    lift began, and the object's distance from the grasp centre when the hold began."""
+
+    rise_from: tuple[float, float] | None = None
+    gap_from: float | None = None
+
+
 class ScriptedOperator(TrackingSource):
-    """A simulated operator following an :class:`OperatorScript`.
+    """A simulated operator following an :class:`OperatorScript` while watching the scene.
+
+    Per sample and hand: the hand's timeline gives the scripted wrist pose and hand shape
+    (with the operator's pauses and retries); the operator's visual corrections move the
+    wrist (:class:`WristCorrection`, :class:`UprightServo`, from the views handed to
+    :meth:`observe`, delayed by :class:`OperatorEyes`); the over-closure squeezes; the
+    headset's tracking error (:class:`HandTrackingError`) is applied to the skeleton's joint
+    angles and pose; the frame is converted to the headset frame as a Quest would send it.
 
     Args:
         script: what to do (robot world).
         imperfections: tracking and human errors, fixed for the whole run.
-        seed: random seed; the same seed gives the same stream.
+        seed: random seed; the same seed (and the same views) gives the same stream.
         rate_hz: tracking rate (Quest default 30 Hz), 1/s.
         operator_to_robot: the headset-to-robot transform used to produce xr frames.
         hand_scale: size of the operator's hand (1 = average adult).
@@ -90,110 +111,198 @@ class ScriptedOperator(TrackingSource):
 
     # -- deterministic generator -------------------------------------------------------
     def reset(self) -> None:
-        """Rewind to the first sample with a fresh generator from the seed."""
+        """Rewind to the first sample with fresh generators from the seed."""
+        imp = self.imperfections
         self._rng = np.random.default_rng(self.seed)
+        tracking_rng = np.random.default_rng([self.seed, _TRACKING_STREAM])
+        self._tracking = {
+            s: HandTrackingError(imp.tracking_figures(), self.model, self.rate_hz, tracking_rng)
+            for s in SIDES
+        }
         self._k = 0
         self._drop_left = 0
-        self._noise = {s: np.zeros((NUM_OPENXR_JOINTS, 3)) for s in SIDES}
-        self._wrist_err = {s: np.zeros(6) for s in SIDES}
-        self._bias_rng = np.random.default_rng([self.seed, _FINGER_BIAS_STREAM])
-        # Stationary start: the offset is there from the first frame.
-        bias_sigma = self.imperfections.finger_bias_m / _MEAN_NORM_PER_SIGMA
-        self._finger_bias = {s: bias_sigma * self._bias_rng.standard_normal((5, 3)) for s in SIDES}
         self._pending: TrackingFrame | None = None
-        self._servo_offset = np.zeros(3)
-        self._servo_on = False
+        self._timelines = {s: HandTimeline(k) for s, k in self.script.hands.items() if k}
+        self._corrections = {s: WristCorrection(imp.correction_rate_hz) for s in self._timelines}
+        self._aim_label = dict.fromkeys(self._timelines, "")
         self._upright = np.zeros(3)
         self._upright_on = False
-        self._seen: tuple[NDArray, NDArray, NDArray] | None = None
+        T = self.operator_to_robot.T_world_xr()
+        eye = T[:3, :3] @ HEAD_POSITION_XR + T[:3, 3]
+        self.eyes = OperatorEyes(imp.visual_delay_s, imp.visual_threshold_rad, eye)
+        self._checks = {id(c): _CheckState() for c in self.script.checks}
+        self._seen: dict[object, deque[tuple[float, NDArray[np.float64]]]] = {}
+        self._waited: dict[int, float] = {}
         self._reset_order()
 
-    def observe(self, cup_pos: NDArray, cup_up: NDArray, spoon_tip: NDArray) -> None:
+    @property
+    def retries(self) -> dict[Side, int]:
+        """Grasps tried again so far, per hand."""
+        return {s: tl.retries for s, tl in self._timelines.items()}
+
+    @property
+    def finished(self) -> bool:
+        """Every hand has reached its last keyframe (the stream then holds the last pose)."""
+        t = self._k / self.rate_hz
+        return all(tl.done(t) for tl in self._timelines.values())
+
+    def observe(
+        self,
+        points: Mapping[str, object],
+        directions: Mapping[str, object] | None = None,
+    ) -> None:
         """Operator vision: what the operator sees of the scene now (world, m).
 
-        ``cup_pos`` is the cup's base centre, ``cup_up`` its axis (unit), ``spoon_tip``
-        the spoon's bowl centre. Used only by a script with a ``tip_servo``; a script
-        without one (or a run that never calls this) is followed open loop.
+        Named points (``"ball"``, ``"right_grasp"``, ...) and unit directions
+        (``"cup_up"``); what the script's aims and checks name must be among them. A run
+        that never calls this follows the script open loop.
         """
-        self._seen = (
-            np.asarray(cup_pos, float).copy(),
-            np.asarray(cup_up, float).copy(),
-            np.asarray(spoon_tip, float).copy(),
+        now = (
+            (self._clock() - self._t_start) if self._t_start is not None else self._k / self.rate_hz
         )
-
-    def _ou(self, x: NDArray, sigma: float | NDArray) -> NDArray:
-        """One Ornstein-Uhlenbeck step keeping the stationary std at ``sigma``."""
-        a = np.exp(-1.0 / (self.rate_hz * self.imperfections.noise_time_constant_s))
-        return a * x + np.sqrt(1.0 - a * a) * sigma * self._rng.standard_normal(x.shape)
+        self.eyes.see(checked_view(now, points, directions))
 
     def _hand(self, side: Side, t: float) -> HandFrame:
         imp = self.imperfections
-        # Draw the noise whether or not the hand is scripted, so both hands' streams stay
-        # aligned with the sample counter.
-        sig = imp.fingertip_noise_m / _MEAN_NORM_PER_SIGMA * _JOINT_NOISE_SCALE[:, None]
-        self._noise[side] = self._ou(self._noise[side], sig)
-        w_sig = np.r_[np.full(3, imp.wrist_noise_m), np.full(3, imp.wrist_noise_rad)]
-        self._wrist_err[side] = self._ou(self._wrist_err[side], w_sig)
-        jitter = imp.jitter_m * self._rng.standard_normal((NUM_OPENXR_JOINTS, 3))
-        finger_offset = self._finger_offset(side)
-        sample = self.script.sample(side, t)
-        if sample is None:
+        # Draw the tracking error whether or not the hand is scripted, so both hands'
+        # streams stay aligned with the sample counter.
+        tl = self._timelines.get(side)
+        if tl is None:
+            self._tracking[side].step(self.model.joint_angles(OPEN_HAND))
             return HandFrame.untracked(side)
-        wrist, grasp = sample
-        servo = self.script.tip_servo
-        if servo is not None and side == servo.side:
-            wrist = self._servo(servo, side, t, wrist)
+        view = self.eyes.view(t)
+        if view is not None:
+            self._supervise(side, tl, t, view)
+        wrist, grasp = tl.sample(t)
+        wrist = self._aim(side, tl, t, wrist, view)
         upright = self.script.upright_servo
         if upright is not None and side == upright.side:
-            wrist = self._keep_upright(upright, side, t, wrist)
+            wrist = self._keep_upright(upright, tl.label(t), wrist, view)
         # Over-closure: ramps in with the closure, so an open hand is not affected.
         extra = imp.over_closure * self.script.over_closure_scale * min(1.0, grasp.closure / 0.2)
         grasp = grasp.with_closure(grasp.closure + extra)
-        P, Q, radii = self.model.compute_joints(grasp, side)
-        e = self._wrist_err[side]
-        ang = np.linalg.norm(e[3:])
-        R_err = axis_angle_matrix(e[3:], ang) if ang > 1e-12 else np.eye(3)
-        R = R_err @ quat_to_matrix(wrist.quat_wxyz)
-        pos = P @ R.T + wrist.position + e[:3] + self._noise[side] + jitter + finger_offset
+        tracked = self._tracking[side].step(self.model.joint_angles(grasp))
+        pos, R, Q, radii = tracked_joint_positions(
+            self.model, tracked, side, quat_to_matrix(wrist.quat_wxyz), wrist.position
+        )
         q = quat_multiply(np.broadcast_to(matrix_to_quat(R), Q.shape), Q)
         return HandFrame(side, True, pos, q, np.ones(NUM_OPENXR_JOINTS, bool), radii)
 
-    def _finger_offset(self, side: Side) -> NDArray:
-        """(26, 3) this sample's slow per-finger offset [m] (zero when ``finger_bias_m`` is 0)."""
-        imp = self.imperfections
-        if imp.finger_bias_m <= 0.0:
-            return np.zeros((NUM_OPENXR_JOINTS, 3))
-        a = np.exp(-1.0 / (self.rate_hz * imp.finger_bias_time_constant_s))
-        sigma = imp.finger_bias_m / _MEAN_NORM_PER_SIGMA
-        b = self._finger_bias[side]
-        b = a * b + np.sqrt(1.0 - a * a) * sigma * self._bias_rng.standard_normal(b.shape)
-        self._finger_bias[side] = b
-        offset = np.zeros((NUM_OPENXR_JOINTS, 3))
-        fingers = _JOINT_FINGER >= 0
-        offset[fingers] = b[_JOINT_FINGER[fingers]] * _JOINT_NOISE_SCALE[fingers, None]
-        return offset
+    # -- the operator's vision ---------------------------------------------------------
+    def _aim(
+        self, side: Side, tl: HandTimeline, t: float, wrist: Pose, view: SceneView | None
+    ) -> Pose:
+        """The scripted wrist shifted by the operator's correction for the current phase.
 
-    def _servo(self, servo: TipServo, side: Side, t: float, wrist: Pose) -> Pose:
-        """The scripted wrist shifted by the operator's seen-tip correction."""
-        if self._seen is not None and self.script.label_at(side, t) in servo.labels:
-            self._servo_on = True
-            cup_pos, cup_up, tip = self._seen
-            self._servo_offset = servo.step(
-                self._servo_offset, wrist.position, cup_pos, cup_up, tip, 1.0 / self.rate_hz
-            )
-        if not self._servo_on:
-            return wrist
-        return Pose(wrist.position + self._servo_offset, wrist.quat_wxyz)
+        The seen error compares what was seen with what the operator was doing when it
+        happened (the view's time less the tracking latency, a delay the operator learns):
+        people compensate their own feedback delays (Saunders and Knill 2004), so a hand
+        seen lagging its own planned motion is not an error to correct.
+        """
+        corr = self._corrections[side]
+        label = tl.label(t)
+        if label != self._aim_label[side]:
+            corr.stop()  # a new phase: a new corrective movement if one is needed
+            self._aim_label[side] = label
+        aim = next((a for s, a in self.script.aims if s == side and label in a.labels), None)
+        if aim is not None and view is not None:
+            t_then = view.t - self.imperfections.latency_s
+            then, _ = tl.sample(t_then)
+            err = aim.error(view, then.position, quat_to_matrix(then.quat_wxyz))
+            seen = view.point(aim.point)
+            threshold = self.eyes.threshold_m(seen)
+            # Move and wait (Settle): a correction starts only once the robot hand is
+            # seen at rest; one under way goes on.
+            if not corr.correcting and self._moving(("aim", side), view.t, seen, threshold):
+                threshold = float("inf")
+            corr.step(err, threshold, 1.0 / self.rate_hz, t, t_then)
+        return Pose(wrist.position + corr.offset, wrist.quat_wxyz)
 
-    def _keep_upright(self, servo: UprightServo, side: Side, t: float, wrist: Pose) -> Pose:
+    def _keep_upright(
+        self, servo: UprightServo, label: str, wrist: Pose, view: SceneView | None
+    ) -> Pose:
         """The scripted wrist turned by the operator's seen-tilt correction."""
-        if self._seen is not None and self.script.label_at(side, t) in servo.labels:
+        if view is not None and label in servo.labels:
             self._upright_on = True
-            self._upright = servo.step(self._upright, self._seen[1], 1.0 / self.rate_hz)
+            gain = 2.0 * np.pi * self.imperfections.correction_rate_hz
+            self._upright = servo.step(
+                self._upright, view.direction(servo.axis), 1.0 / self.rate_hz, gain
+            )
         if not self._upright_on:
             return wrist
         pos, R = servo.apply(self._upright, wrist.position, quat_to_matrix(wrist.quat_wxyz))
         return Pose(pos, matrix_to_quat(R))
+
+    def _supervise(self, side: Side, tl: HandTimeline, t: float, view: SceneView) -> None:
+        """Waits for the other hand and for the robot hand, and the retry of a grasp seen
+        to fail."""
+        dt = 1.0 / self.rate_hz
+        for rule in self.script.settles:
+            if rule.side == side:
+                self._settle(rule, tl, t, view, dt)
+        for w in self.script.waits:
+            other = self._timelines.get(w.other)
+            if w.side != side or other is None or other.completed(w.until, t):
+                continue
+            if tl.script_time(t) >= tl.segment_start(w.before) and tl.label(t) == w.before:
+                tl.pause(dt)
+        for check in self.script.checks:
+            if check.side == side:
+                self._check(check, tl, t, view)
+
+    def _moving(self, key: object, t_seen: float, point: NDArray, threshold_m: float) -> bool:
+        """Whether a seen point moved more than ``threshold_m`` over the last
+        ``_STILL_WINDOW_S`` of views (its history kept under ``key``)."""
+        seen = self._seen.setdefault(key, deque())
+        if not seen or t_seen > seen[-1][0]:
+            seen.append((t_seen, np.array(point, dtype=float)))
+        while len(seen) > 1 and seen[0][0] < t_seen - _STILL_WINDOW_S:
+            seen.popleft()
+        return float(np.linalg.norm(seen[-1][1] - seen[0][1])) > threshold_m
+
+    def _settle(self, rule: Settle, tl: HandTimeline, t: float, view: SceneView, dt: float) -> None:
+        """Hold the hand before ``rule.before`` while the seen point still moves."""
+        point = view.point(rule.point)
+        moving = self._moving(id(rule), view.t, point, self.eyes.threshold_m(point))
+        at_start = tl.label(t) == rule.before and tl.script_time(t) >= tl.segment_start(rule.before)
+        if not at_start:
+            self._waited[id(rule)] = 0.0
+            return
+        waited = self._waited.get(id(rule), 0.0)
+        if moving and waited < rule.max_wait_s:
+            tl.pause(dt)
+            self._waited[id(rule)] = waited + dt
+
+    def _check(self, check: GraspCheck, tl: HandTimeline, t: float, view: SceneView) -> None:
+        """Retry when the object did not come up with the hand, or left it while held."""
+        state = self._checks[id(check)]
+        label = tl.label(t)
+        obj = view.point(check.point)
+        hand = view.point(check.grasp)
+        gap = float(np.linalg.norm(obj - hand))
+        if label == check.lift:
+            if state.rise_from is None:
+                state.rise_from = (float(obj[2]), float(hand[2]))
+            return
+        failed = False
+        if state.rise_from is not None:  # the lift just ended
+            obj_rise = float(obj[2]) - state.rise_from[0]
+            hand_rise = float(hand[2]) - state.rise_from[1]
+            # Judged on what came up with the hand (the arm trails the operator's hand,
+            # so the hand may not be up yet): a hand that rose, an object that did not.
+            failed = hand_rise >= check.min_rise_m and obj_rise < 0.5 * hand_rise
+            state.rise_from = None
+            state.gap_from = None if failed else gap
+        elif label in check.holding and state.gap_from is not None:
+            failed = gap - state.gap_from > check.max_gap_m
+        elif label not in check.holding:
+            state.gap_from = None
+        if failed:
+            state.gap_from = None
+            within = float(np.linalg.norm(obj - np.asarray(check.planned))) <= check.reach_m
+            if within and tl.retries < self.imperfections.max_retries:
+                tl.retry(t, check.restart, check.retreat_m)
+                self._corrections[check.side].stop()
 
     def _head(self) -> Pose:
         # Small head sway (about 5 mm), drawn every sample.
@@ -211,9 +320,11 @@ class ScriptedOperator(TrackingSource):
         k = self._k
         self._k += 1
         t = k / self.rate_hz
-        t_script = t % self.script.duration if self._loop and self.script.duration > 0 else t
+        if self._loop and self._timelines and self.finished:
+            for tl in self._timelines.values():
+                tl.reset(t)
         head = self._head()
-        hands = {s: self._hand(s, t_script) for s in SIDES}
+        hands = {s: self._hand(s, t) for s in SIDES}
         drop_roll = self._rng.random()
         drop_len = self._rng.geometric(1.0 / imp.drop_mean_frames)
         if self._drop_left > 0:
@@ -238,10 +349,11 @@ class ScriptedOperator(TrackingSource):
     def frames(self, duration_s: float | None = None) -> Iterator[TrackingFrame]:
         """All delivered frames from the current sample on, as fast as possible.
 
-        Stops after ``duration_s`` s of script time (the script's duration when omitted).
+        Stops after ``duration_s`` s (when the script is done when omitted).
         """
-        end = self.script.duration if duration_s is None else duration_s
-        while self._k / self.rate_hz <= end + 1e-9:
+        while (
+            not self.finished if duration_s is None else self._k / self.rate_hz <= duration_s + 1e-9
+        ):
             _, f = self.next_sample()
             if f is not None:
                 yield f

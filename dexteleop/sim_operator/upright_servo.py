@@ -31,14 +31,17 @@ class UprightServo:
             frozen, in later phases so the hand does not jump back).
         centre_from_wrist: the grasp centre in the wrist frame [m]: the point the hand
             turns about, so the held cup turns in place instead of swinging.
-        gain: correction rate [1/s] (a human corrects a seen error in ~0.3-0.5 s).
+        axis: the view direction of the held object's up axis.
+        gain: correction rate [1/s] when the operator gives none (the scripted operator
+            uses its correction bandwidth, 2 pi x 0.5 Hz).
         max_angle: largest correction [rad].
     """
 
     side: Side
     labels: tuple[str, ...]
     centre_from_wrist: tuple[float, float, float]
-    gain: float = 2.5
+    axis: str = "cup_up"
+    gain: float = 3.14
     max_angle: float = 0.6
 
     def __post_init__(self) -> None:
@@ -60,10 +63,13 @@ class UprightServo:
             return np.zeros(3)
         return axis / s * float(np.arctan2(s, u @ _UP))
 
-    def step(self, correction: NDArray, cup_up: NDArray, dt: float) -> NDArray:
+    def step(
+        self, correction: NDArray, cup_up: NDArray, dt: float, gain: float | None = None
+    ) -> NDArray:
         """The next correction (rotation vector, world, rad) after seeing ``cup_up`` for
-        ``dt`` s."""
-        new = np.asarray(correction, float) + self.gain * dt * self.tilt(cup_up)
+        ``dt`` s, at ``gain`` [1/s] (the servo's own when None)."""
+        k = self.gain if gain is None else gain
+        new = np.asarray(correction, float) + k * dt * self.tilt(cup_up)
         n = float(np.linalg.norm(new))
         return new * (self.max_angle / n) if n > self.max_angle else new
 

@@ -10,6 +10,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from dexteleop.models.bimanual_constants import TACTILE_PAD_SITES
+from dexteleop.models.sharpa_wave_constants import SIDES
 from dexteleop.sim_operator.operator_imperfections import OperatorImperfections
 from dexteleop.sim_operator.operator_script import OperatorScript
 from dexteleop.sim_operator.scripted_operator import ScriptedOperator
@@ -35,18 +37,40 @@ def operator_script_source(task_name: str) -> Path:
     return Path(inspect.getsourcefile(task_spec(task_name).operator_script) or "")
 
 
-def show_scene(source: object, task: object, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-    """Operator vision: let a scripted operator see what its task shows it now.
+def robot_hand_view(model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, NDArray[np.float64]]:
+    """What the operator sees of the robot's hands: each fingertip pad (``<side>_<finger>_pad``)
+    and each hand's grasp centre (``<side>_grasp``: midway between the thumb pad and the
+    middle of the index and middle pads), world [m]."""
+    points: dict[str, NDArray[np.float64]] = {}
+    for site in TACTILE_PAD_SITES:
+        points[site] = data.site_xpos[
+            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
+        ].copy()
+    for side in SIDES:
+        thumb = points[f"{side}_thumb_pad"]
+        fingers = 0.5 * (points[f"{side}_index_pad"] + points[f"{side}_middle_pad"])
+        points[f"{side}_grasp"] = 0.5 * (thumb + fingers)
+    return points
 
-    What a person's eyes give them (for Stir in Cup: where the cup sits in the other hand,
-    where the bowl is); a no-op for sources without ``observe`` and tasks without an
-    operator view.
+
+def show_scene(source: object, task: object, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """Operator vision: let a scripted operator see the scene now.
+
+    What a person's eyes give them: what the task shows (its ``operator_view``: the ball,
+    the cup and its axis, the spoon's bowl) and the robot's hands
+    (:func:`robot_hand_view`); a no-op for sources without ``observe``.
     """
     observe = getattr(source, "observe", None)
-    spec = find_task_spec(getattr(task, "name", ""))
-    if observe is None or spec is None or spec.operator_view is None:
+    if observe is None:
         return
-    observe(*spec.operator_view(task.state(model, data)))  # type: ignore[attr-defined]
+    spec = find_task_spec(getattr(task, "name", ""))
+    points: dict[str, NDArray[np.float64]] = robot_hand_view(model, data)
+    directions: dict[str, NDArray[np.float64]] = {}
+    if spec is not None and spec.operator_view is not None:
+        seen_points, seen_directions = spec.operator_view(task.state(model, data))  # type: ignore[attr-defined]
+        points.update(seen_points)
+        directions.update(seen_directions)
+    observe(points, directions)
 
 
 def nominal_layout(task_name: str) -> dict[str, NDArray[np.float64]]:

@@ -26,8 +26,11 @@ Layout = Mapping[str, NDArray[np.float64]]
 # The scripted operator's plan: ``(preset, layout, speed, hold_s) -> script``; ``speed`` > 1
 # plays faster, ``hold_s`` [s] extends the task's final hold (0 where it has none).
 OperatorScriptFactory = Callable[[Any, Layout, float, float], OperatorScript]
-# What the scripted operator sees each tick: the ``ScriptedOperator.observe`` arguments.
-OperatorView = Callable[[TaskState], tuple[NDArray[np.float64], ...]]
+# What the scripted operator sees of a task each tick: named points [m] and unit directions
+# (the ``ScriptedOperator.observe`` arguments; the robot's hands are added to them).
+OperatorView = Callable[
+    [TaskState], tuple[Mapping[str, NDArray[np.float64]], Mapping[str, NDArray[np.float64]]]
+]
 # ``render(out_dir, width, height, video)``: PNGs (and an MP4) of the task's key stages.
 StageRenderer = Callable[[Path, int, int, bool], None]
 
@@ -47,8 +50,8 @@ class TaskSpec:
             pooled), e.g. ``("right_thumb",)`` for a right-hand task.
         paper_table_i: the paper's Table I row per residual method: stage 1-3 success [%],
             thumb force mean and std [N] (for the table beside the measured one).
-        operator_view: what the scripted operator sees of the scene each tick, or None
-            when the script runs open loop.
+        operator_view: what the scripted operator sees of the task's objects each tick
+            (the robot's hands are always seen), or None.
         render: renders the task's key stages (``dexteleop-render-tasks``), or None.
     """
 

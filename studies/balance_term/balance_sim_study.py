@@ -10,8 +10,9 @@ through ``none``, ``force_tracking`` and ``dexteleop`` under:
 * ``point_contact``: condim 3, no torsional or rolling resistance at all (task
   ``ball_assembly_point_contact``), same trajectory;
 * ``finger_bias``: the operator with a slow (3 s) ~1 cm offset per finger
-  (``OperatorImperfections.finger_bias_m``), re-recorded with the same operator seed (every
-  other error of the stream identical).
+  (``OperatorImperfections.finger_bias_m`` of the operator model before the tracking error
+  was rebuilt on the hand skeleton; that field is gone, so this change no longer runs: the
+  new model's per-finger error is ``own_finger_share``, see studies/operator_model/).
 
 Each is a ``dexteleop-eval`` run (``OUT/<change>/``: ``results.csv``, ``table.md``); then
 ``studies/balance_term/balance_mechanism_probe.py``'s replay of ``dexteleop`` measures how much l_B
@@ -112,7 +113,7 @@ def main() -> None:
     p.add_argument("--first-trial", type=int, default=1000)
     p.add_argument("--trials", type=int, default=10)
     p.add_argument("--finger-bias", type=float, default=0.01, help="finger_bias_m [m]")
-    p.add_argument("--changes", nargs="+", default=["base", *CONTACT_TASKS, "finger_bias"])
+    p.add_argument("--changes", nargs="+", default=["base", *CONTACT_TASKS])
     p.add_argument("--no-probe", action="store_true")
     p.add_argument("--workers", type=int, default=1)
     args = p.parse_args()

@@ -50,15 +50,15 @@ RESULTS = Path(__file__).resolve().parent / "results"
 TASK = "stir_in_cup"
 # Imperfection groups: the fields each one switches together.
 GROUPS: dict[str, tuple[str, ...]] = {
-    "fingertip noise": ("fingertip_noise_m",),
-    "wrist noise": ("wrist_noise_m", "wrist_noise_rad"),
+    # The tracker's fit errors go together (the fingertip figure bounds the palm's).
+    "tracking error": ("fingertip_error_m", "joint_angle_error_rad", "palm_error_m"),
     "jitter": ("jitter_m",),
     "dropouts": ("drop_probability",),
     "latency": ("latency_s",),
     "over-closure": ("over_closure",),
 }
 # Headset tracking errors, scaled together in the tracking-quality sweep.
-TRACKING = ("fingertip_noise_m", "wrist_noise_m", "wrist_noise_rad", "jitter_m")
+TRACKING = ("fingertip_error_m", "joint_angle_error_rad", "palm_error_m", "jitter_m")
 TRACKING_SCALES = (0.25, 0.5, 0.75)
 
 

@@ -449,7 +449,7 @@ def test_the_scripted_operator_stands_where_the_teleop_thinks_the_headset_is() -
         teleop = DexTeleopQuest(cfg)
         teleop.prepare_episode(nominal_layout("ball_assembly"))
         teleop.connect()
-        for _ in range(5):
+        for _ in range(15):  # 0.5 s: past the latency and a start-up dropout
             teleop.get_action()
         human.append(teleop.last_step.human_joints.copy())
         teleop.disconnect()

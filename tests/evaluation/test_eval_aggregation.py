@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from dexteleop.evaluation.aggregation import (
+    cluster_bootstrap_interval,
     mean_interval,
     pool_stats,
     score_stages,
@@ -120,3 +121,20 @@ def test_group_summary_pools_ticks_and_counts_stages() -> None:
     assert s["thumb_force"]["std"] == pytest.approx(math.sqrt(2.0))
     assert s["thumb_force"]["ticks"] == 200
     assert s["thumb_force_in_contact"]["mean"] == pytest.approx(6.0)
+
+
+def test_cluster_interval_holds_the_spread_between_operators() -> None:
+    # Two operators, one whose demonstration always works and one whose never does: the
+    # pooled rate is 50 % either way, but only the interval that resamples operators says
+    # that another pair of operators could give anything from 0 to 100 %.
+    split = [[True] * 20, [False] * 20]
+    same = [[True, False] * 10, [False, True] * 10]
+    wide = cluster_bootstrap_interval(split)
+    narrow = cluster_bootstrap_interval(same)
+    assert wide.value == narrow.value == 0.5
+    assert wide.low < 0.05 and wide.high > 0.95
+    trials_only = wilson_interval(20, 40)
+    assert narrow.low > 0.25 and narrow.high < 0.75
+    assert abs((narrow.high - narrow.low) - (trials_only.high - trials_only.low)) < 0.15
+    # Deterministic from its seed.
+    assert cluster_bootstrap_interval(split) == wide

@@ -17,7 +17,7 @@ from dexteleop.evaluation.results_store import COLUMNS
 def _args(out: Path, *extra: str) -> list[str]:
     return [
         f"--out={out}", "--tasks=[ball_assembly]", "--methods=[none,dexteleop]",
-        "--max_ticks=45", "--progress=false", *extra,
+        "--max_ticks=45", "--progress=false", "--trajectories=1", "--choose=false", *extra,
     ]  # fmt: skip
 
 

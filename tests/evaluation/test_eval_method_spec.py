@@ -44,11 +44,15 @@ def test_operator_settings_and_scale() -> None:
     base = OperatorImperfections()
     imp = operator_imperfections({"overclosure": 0.3, "latency": 0.1})
     assert imp.over_closure == 0.3 and imp.latency_s == 0.1
-    assert imp.fingertip_noise_m == base.fingertip_noise_m
+    assert imp.fingertip_error_m == base.fingertip_error_m
+    assert operator_imperfections({"share": 0.2}).own_finger_share == 0.2
     twice = operator_imperfections({"scale": 2})
-    assert twice.fingertip_noise_m == pytest.approx(2 * base.fingertip_noise_m)
+    assert twice.fingertip_error_m == pytest.approx(2 * base.fingertip_error_m)
+    assert twice.joint_angle_error_rad == pytest.approx(2 * base.joint_angle_error_rad)
     assert twice.over_closure == pytest.approx(2 * base.over_closure)
-    assert twice.noise_time_constant_s == base.noise_time_constant_s
+    # Shapes are not sizes: the time constant and the share stay.
+    assert twice.error_time_constant_s == base.error_time_constant_s
+    assert twice.own_finger_share == base.own_finger_share
     assert operator_imperfections({"scale": 0}).over_closure == 0.0
     with pytest.raises(ConfigError, match="unknown"):
         operator_imperfections({"wobble": 1.0})

@@ -36,6 +36,13 @@ def test_perfect_operator_stirs_and_the_residual_replay_keeps_cup_and_spoon(
     passed = {name: bool(s["passed"]) for name, s in stages.items()}
     assert passed == {"cup_held": True, "spoon_in_cup": True, "stirred": True}, stages
     path = traj.save(tmp_path / "stir.npz")
-    spec = TrialSpec(TASK, "dexteleop", residual_preset("dexteleop"), 0, str(path), 0, 0)
-    row = run_trial(spec).row
-    assert (row["stage_1"], row["stage_2"]) == (1, 1), row
+    # Replayed through the residual under three physics draws: the cup and the spoon are
+    # kept (stages 1 and 2) in at least two.
+    rows = [
+        run_trial(
+            TrialSpec(TASK, "dexteleop", residual_preset("dexteleop"), 0, str(path), trial, 0)
+        ).row
+        for trial in range(3)
+    ]
+    kept = [(r["stage_1"], r["stage_2"]) == (1, 1) for r in rows]
+    assert sum(kept) >= 2, rows

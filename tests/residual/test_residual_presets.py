@@ -29,6 +29,7 @@ def test_paper_preset_is_the_literal_formulation():
     assert p.method == "dexteleop" and p.residual_joints == "arm_hand"
     assert p.stiffness_model == "constant" and p.force_gain == 1.0
     assert not p.window_relax and p.hold_margin >= 1.0 and not p.balance_guard
+    assert p.release_opening_rad >= 10.0  # the paper's residual never lets go
     json.dumps(dataclasses.asdict(p), allow_nan=False)  # reports serialise presets
     default = ResidualConfig()
     assert default.residual_joints == "hand" and default.balance_guard and default.window_relax

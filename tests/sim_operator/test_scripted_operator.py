@@ -15,7 +15,6 @@ from dexteleop.sim_operator import (
     ScriptedOperator,
 )
 from dexteleop.spatial import quat_to_matrix
-from dexteleop.tasks.ball_assembly import operator_script as ball_script
 from dexteleop.tasks.ball_assembly.operator_script import ball_assembly_script
 from dexteleop.tasks.stir_in_cup.operator_script import CUP_SETTLE, stir_in_cup_script
 from dexteleop.tracking import OperatorToRobotConfig, xr_to_world
@@ -138,14 +137,15 @@ def _robot_grasp(hand) -> tuple[np.ndarray, float]:
 def test_over_closure_squeezes_through_the_ball():
     s = _ball_script()
     cfg = OperatorToRobotConfig()
-    k = int(5.0 * 30)  # holding
+    t_hold = next(k.t for k in s.hands["right"] if k.label == "hold")
+    k = round(t_hold * 30)
 
     def aperture(imp):
-        f = next(f for f in ScriptedOperator(s, imp).frames(5.0) if f.seq == k)
+        f = next(f for f in ScriptedOperator(s, imp).frames(t_hold + 0.1) if f.seq == k)
         return _robot_grasp(xr_to_world(f, cfg).right)[1]
 
     exact = aperture(OperatorImperfections.none())
-    squeezed = aperture(OperatorImperfections(0, 0.25, 0, 0, 0, 0, 1, 0, over_closure=0.15))
+    squeezed = aperture(dataclasses.replace(OperatorImperfections.none(), over_closure=0.15))
     # The robot's thumb and fingertips close on the ball surface (5 mm pads)...
     assert abs(exact - 2 * (R_BALL + 0.005)) < 0.005
     assert squeezed < exact - 0.01  # ...and over-closure pushes them inside it
@@ -159,12 +159,13 @@ def test_ball_script_phases_in_world_frame():
         for f in ScriptedOperator(s, OperatorImperfections.none()).frames()
     }
     centre = lambda t: _robot_grasp(frames[round(t * 30)].right)[0]  # noqa: E731
+    t_of = {k.label: k.t for k in s.hands["right"]}
+    hold, lifted, placed = t_of["hold"], t_of["lift"], t_of["place"]
     # The robot hand's grasp centre is on the ball when holding, then lifted and placed.
-    np.testing.assert_allclose(centre(5.0)[:2], BALL[:2], atol=0.01)
-    assert centre(5.0)[2] == pytest.approx(BALL[2], abs=0.03)
-    assert centre(6.1)[2] > centre(5.0)[2] + 0.08
-    aim = HOLDER + np.asarray(ball_script._PLACE_CORRECTION)  # the practised correction
-    np.testing.assert_allclose(centre(8.8)[:2], aim[:2], atol=0.01)
+    np.testing.assert_allclose(centre(hold)[:2], BALL[:2], atol=0.01)
+    assert centre(hold)[2] == pytest.approx(BALL[2], abs=0.03)
+    assert centre(lifted)[2] > centre(hold)[2] + 0.08
+    np.testing.assert_allclose(centre(placed)[:2], HOLDER[:2], atol=0.01)
     # Head near 1.6 m in the headset frame; left hand idles but is tracked.
     f = next(iter(ScriptedOperator(s, OperatorImperfections.none()).frames(0.1)))
     assert f.frame_id == "xr" and abs(f.head.position[1] - 1.6) < 0.03 and f.left.tracked
@@ -243,26 +244,46 @@ def test_bad_config_is_refused_with_names():
         ScriptedOperator(_ball_script(), rate_hz=0.0)
 
 
-def test_finger_bias_is_a_slow_offset_per_finger_that_changes_no_other_error():
+def test_own_finger_share_moves_finger_error_and_leaves_the_rest_of_the_stream():
+    # The choice with no published figure (studies/operator_model sweeps it) changes how
+    # the fingertip error splits between the hand and the fingers, nothing else.
     s = _ball_script()
     base = OperatorImperfections()
-    biased = dataclasses.replace(base, finger_bias_m=0.01)
+    other = dataclasses.replace(base, own_finger_share=0.1)
     a = list(ScriptedOperator(s, base, seed=3).frames())
-    b = list(ScriptedOperator(s, biased, seed=3).frames())
-    assert [f.seq for f in a] == [f.seq for f in b]  # same dropouts: the main stream is intact
+    b = list(ScriptedOperator(s, other, seed=3).frames())
+    assert [f.seq for f in a] == [f.seq for f in b]  # same dropouts: the stream is intact
     d = np.stack(
         [y.right.joint_positions - x.right.joint_positions for x, y in zip(a, b, strict=True)]
     )
-    # Palm and wrist carry no finger offset; every other error of the stream is unchanged.
-    np.testing.assert_allclose(d[:, :2], 0.0, atol=1e-12)
-    tips = d[:, [5, 10, 15, 20, 25]]  # (frames, 5 fingers, 3): the offset at each tip
-    assert 0.006 < np.linalg.norm(tips, axis=2).mean() < 0.016  # near the configured 1 cm
-    # Slow: a frame 0.5 s later still carries most of the same offset (3 s correlation),
-    # where the 0.25 s tracking noise would have decorrelated.
-    x, y = tips[:-15].ravel(), tips[15:].ravel()
-    assert np.corrcoef(x, y)[0, 1] > 0.7
-    # Per finger: the fingers' offsets are not one common shift.
-    assert np.linalg.norm(tips[:, 0] - tips[:, 1], axis=1).mean() > 0.005
-    # Along a finger the offset grows from the knuckle to the tip (one direction).
-    index = d[:, 6:11]
-    np.testing.assert_allclose(index[:, 0], 0.3 * index[:, 4], atol=1e-12)
+    # The palm (the fit's centre) keeps its error (up to the middle finger's knuckle,
+    # half of which the palm point is); the fingertips do not.
+    palm = np.linalg.norm(d[:, 0], axis=1).mean()
+    tips = np.linalg.norm(d[:, [5, 10, 15, 20, 25]], axis=2).mean()
+    assert tips > 0.002 and palm < 0.2 * tips
+
+
+def _close_start(grasp_point) -> float:
+    """Script time at which the right hand starts closing on the ball, for a seen robot
+    grasp centre ``grasp_point(t)`` (the ball seen still on the table)."""
+    op = ScriptedOperator(_ball_script(), OperatorImperfections.none())
+    tl = None
+    for k in range(30 * 12):
+        t = k / 30
+        op.observe({"ball": BALL, "right_grasp": grasp_point(t)})
+        op.next_sample()
+        tl = op._timelines["right"]
+        if tl.label(t) == "hold":
+            return t
+    raise AssertionError("never closed")
+
+
+def test_the_operator_closes_once_the_robot_hand_is_seen_at_rest() -> None:
+    # Move and wait (Settle): with the robot hand seen still the hand closes on schedule;
+    # seen swinging (2 cm at 2 Hz) it waits, at most max_wait_s (2 s).
+    still = _close_start(lambda t: BALL)
+    swinging = _close_start(lambda t: BALL + [0.02 * np.sin(2 * np.pi * 2.0 * t), 0.0, 0.0])
+    # (The label is the keyframe being moved towards: "hold" once "close" is reached.)
+    planned = next(k.t for k in _ball_script().hands["right"] if k.label == "close")
+    assert still == pytest.approx(planned, abs=0.1)
+    assert 1.5 < swinging - still <= 2.1

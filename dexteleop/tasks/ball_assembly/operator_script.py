@@ -22,41 +22,50 @@ from dexteleop.sim_operator.grasp_planning import (
     world_point,
 )
 from dexteleop.sim_operator.human_hand_model import GraspParams
-from dexteleop.sim_operator.operator_script import OperatorScript, wrist_orientation
+from dexteleop.sim_operator.operator_script import (
+    GraspCheck,
+    OperatorScript,
+    Settle,
+    wrist_orientation,
+)
 from dexteleop.sim_operator.robot_hand_preview import RobotHandPreview
+from dexteleop.sim_operator.wrist_correction import Aim
 from dexteleop.spatial import quat_to_matrix
 
 # Ball grasp: wrist pitch [rad], how much lower the hand goes than the robot's pad
 # midpoint on the ball centre [m], and the closure added past first contact [closure units].
 # A fingertip (precision) grasp, as the paper's residual assumes (it senses and corrects the
-# fingertip pads only): the robot's pads meet the ball at its equator. The former
+# fingertip pads only): the robot's pads meet the ball 1 cm below its equator, so the
+# squeeze cradles it (development seeds 1000-1009, dexteleop in the loop, settling before
+# the close: lifted in 8 of 10 with the pads at the equator, 10 of 10 at 1 cm below). The former
 # hand-model plan lowered the hand 2.5 cm so that the fingers wrapped past the equator; the
 # over-closing operator then caged the ball in phalanges and palm, which no pad senses
 # (about half of the grip force, none method), and the planned grasp centre missed the
 # robot's pads by 2-4 cm, so the ball was carried off-centre and placed beside the socket.
 _BALL_GRASP_PITCH = 0.5
-_SEAT_DEPTH = 0.0
+_SEAT_DEPTH = 0.01
 _SQUEEZE = 0.0
 # Release over the socket: the fingers extend (pre-shape 0.5, closure 0: ~3 cm clear of the
 # ball) while the thumb, which cannot open wider than its grasp pose in this hand shape,
 # is drawn off the ball by moving the wrist _RELEASE_DRAW [m] horizontally from the fingers
-# towards the thumb's side; then the operator waits _RELEASE_WAIT [s] before lifting. Opening
+# towards the thumb's side (further brings the extended fingers onto the ball); then the
+# operator waits _RELEASE_WAIT [s] before lifting. Opening
 # to the flat hand instead swings the thumb into the ball and jams it against the
 # phalanges, and lifting at once carried the ball, stuck to the thumb pad, out again.
 _RELEASE_SHAPE = GraspParams(0.5, 0.0, 0.0, 1.0)
 _RELEASE_DRAW = 0.018
 _RELEASE_WAIT = 0.6
-# Where the operator aims the hand over the socket, relative to the plan, world [m]: the
-# robot carries the ball off its planned grasp centre (the thumb, the strongest pad, pushes
-# it towards the fingers while closing, and the arm sags under way), about 5 cm towards -x
-# and 3.6 cm towards +y at the place keyframe (operator seed 100 at the calibrated
-# over-closure, nominal physics, the same with force_tracking and dexteleop), more than the
-# socket's 2.4 cm radius. An operator who watches the ball (not the wrist) aims the ball at
-# the socket; this constant is that practised correction, measured on a development seed
-# and frozen.
-_PLACE_CORRECTION = (0.05, -0.036, 0.0)
+# The open hand waits at the ball this long [s] before closing, while the operator sees the
+# arm, which trails the tracked hand, arrive and lines its grasp centre up with the ball
+# (closing on the way down puts the pads on the ball's upper half and squeezes it out).
+_SETTLE_S = 0.5
+# The hand pauses over the socket this long [s] while the operator lines the seen ball up
+# with it (steering during the fast transport itself only chases the hand's lag).
+_ALIGN_S = 0.6
 # Height of the retreat over the socket [m], so the fingers clear the placed ball.
 _RETREAT_HEIGHT = 0.15
+# The ball counts as lost once its seen distance from the grasp centre grew this much [m].
+_LOST_GAP = 0.03
 
 
 def ball_assembly_script(
@@ -122,7 +131,7 @@ def ball_assembly_script(
 
     up = np.array([0.0, 0.0, lift_height])
     lift = ball + up
-    aim = holder + np.asarray(_PLACE_CORRECTION)
+    aim = holder
     over_holder = aim + np.array([0.0, 0.0, max(lift[2] - holder[2], 0.05)])
     retreat = aim + np.array([0.0, 0.0, _RETREAT_HEIGHT])
     d = 1.0 / speed
@@ -133,16 +142,69 @@ def ball_assembly_script(
         (2.5, at(ball + up, pre), q, pre, "reach"),
         (3.3, at(ball + 0.4 * up, pre), q, pre, "pre-shape"),
         (4.1, at(ball, pre), q, pre, "descend"),
-        (4.8, at(ball, grasp), q, grasp, "close"),
-        (5.1, at(ball, grasp), q, grasp, "hold"),
-        (6.1, at(lift, grasp), q, grasp, "lift"),
-        (7.8, at(over_holder, grasp), q, grasp, "transport"),
-        (8.8, at(aim, grasp), q, grasp, "place"),
-        (9.5, at(aim + draw, wide), q, wide, "release"),
-        (9.5 + _RELEASE_WAIT, at(aim + draw, wide), q, wide, "wait"),
-        (10.4 + _RELEASE_WAIT, at(retreat + draw, wide), q, wide, "retreat"),
-        (11.8 + _RELEASE_WAIT, rest_position(side), rest_q, OPEN, "rest"),
+        (4.1 + _SETTLE_S, at(ball, pre), q, pre, "settle"),
+    ]
+    t0 = 4.1 + _SETTLE_S
+    steps += [
+        (t0 + t, p, qq, g, lab)
+        for t, p, qq, g, lab in (
+            (0.7, at(ball, grasp), q, grasp, "close"),
+            (1.0, at(ball, grasp), q, grasp, "hold"),
+            (2.0, at(lift, grasp), q, grasp, "lift"),
+            (3.7, at(over_holder, grasp), q, grasp, "transport"),
+            (3.7 + _ALIGN_S, at(over_holder, grasp), q, grasp, "align"),
+            (4.7 + _ALIGN_S, at(aim, grasp), q, grasp, "place"),
+            (5.4 + _ALIGN_S, at(aim + draw, wide), q, wide, "release"),
+            (5.4 + _ALIGN_S + _RELEASE_WAIT, at(aim + draw, wide), q, wide, "wait"),
+            (6.3 + _ALIGN_S + _RELEASE_WAIT, at(retreat + draw, wide), q, wide, "retreat"),
+            (7.7 + _ALIGN_S + _RELEASE_WAIT, rest_position(side), rest_q, OPEN, "rest"),
+        )
     ]
     kfs = [keyframe(t * d, p, qq, g, lab) for t, p, qq, g, lab in steps]
     other: Side = "left" if side == "right" else "right"
-    return OperatorScript({side: kfs, other: idle_keyframes(other, kfs[-1].t)}, "ball_assembly")
+    # The operator watches: before closing they bring the robot's grasp centre (open hand)
+    # onto the seen ball; over the socket they line the seen ball up with it, and keep it
+    # lined up while setting it down (the ball sits in the robot hand off the planned
+    # grasp centre).
+    open_centre = _pad_centre(preview.pads(pre))
+    # (Not while reaching: the hand changes shape then, so its grasp centre is not yet
+    # the one planned.)
+    reach = Aim(
+        ("pre-shape", "descend", "settle"),
+        f"{side}_grasp",
+        _tuple(open_centre),
+        "ball",
+        _tuple(ball),
+    )
+    carry = Aim(("align",), "ball", _tuple(centre), None, _tuple(holder))
+    # Setting it down: over the socket, not into it.
+    place = Aim(("place",), "ball", _tuple(centre), None, _tuple(holder), horizontal=True)
+    check = GraspCheck(
+        side,
+        "ball",
+        f"{side}_grasp",
+        lift="lift",
+        min_rise_m=0.25 * lift_height,  # the arm trails: the hand is not fully up yet
+        holding=("transport", "align", "place"),
+        max_gap_m=_LOST_GAP,
+        restart="reach",
+        planned=_tuple(ball),
+    )
+    return OperatorScript(
+        {side: kfs, other: idle_keyframes(other, kfs[-1].t)},
+        "ball_assembly",
+        aims=((side, reach), (side, carry), (side, place)),
+        checks=(check,),
+        # Move and wait: the hand closes once the robot hand has reached the ball, and
+        # lines the ball up over the socket once the carried ball has stopped swinging.
+        settles=(Settle(side, "close", f"{side}_grasp"), Settle(side, "align", "ball")),
+    )
+
+
+def _pad_centre(pads: NDArray) -> NDArray[np.float64]:
+    """Midway between the thumb pad and the middle of the index and middle pads [m]."""
+    return 0.5 * (pads[0] + 0.5 * (pads[1] + pads[2]))
+
+
+def _tuple(v: NDArray) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))

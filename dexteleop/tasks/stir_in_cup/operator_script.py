@@ -30,13 +30,16 @@ from dexteleop.sim_operator.grasp_planning import (
 )
 from dexteleop.sim_operator.human_hand_model import GraspParams, HumanHandModel
 from dexteleop.sim_operator.operator_script import (
+    GraspCheck,
     HandKeyframe,
     OperatorScript,
+    Settle,
+    Wait,
     wrist_orientation,
 )
 from dexteleop.sim_operator.robot_hand_preview import RobotHandPreview
-from dexteleop.sim_operator.tip_servo import TipServo
 from dexteleop.sim_operator.upright_servo import UprightServo
+from dexteleop.sim_operator.wrist_correction import Aim
 from dexteleop.spatial import quat_to_matrix
 
 # Stir in Cup. Left hand: wrist pitch [rad] (fingers tipped well down: at less pitch the
@@ -180,14 +183,31 @@ def stir_in_cup_script(
         "left": [keyframe(tt * d, p, qq, g, lab) for tt, p, qq, g, lab in left_steps],
         "right": [keyframe(tt * d, p, qq, g, lab) for tt, p, qq, g, lab in right_steps],
     }
-    # The operator watches the bowl while dipping and stirring (see TipServo): the
-    # planned tip relative to the planned wrist is fixed by the grip.
+    # The operator watches: while reaching they bring each robot hand's grasp centre onto
+    # its planned place at the seen cup and the seen spoon handle; while dipping and
+    # stirring they keep the seen bowl on its circle about the seen cup's axis.
     stir_c, cup_axis = spoon_hand.stir_centre, spoon_hand.cup_axis
-    servo = TipServo(
-        "right",
-        ("dip", "stir"),
-        (float(cup_axis[0]), float(cup_axis[1]), float(cup_axis[2])),
-        tuple(float(v) for v in stir_c - np.asarray(spoon_hand.tip_at(stir_c))),
+    Rs = quat_to_matrix(spoon_hand.stir_quat)
+    tip_in_wrist = Rs.T @ (stir_c - np.asarray(spoon_hand.tip_at(stir_c)))
+    aims = (
+        (
+            "left",
+            Aim(("approach", "descend"), "left_grasp", _t(cup_hand.open_centre), "cup", _t(cup)),
+        ),
+        (
+            "right",
+            Aim(
+                ("reach spoon", "descend"),
+                "right_grasp",
+                _t(spoon_hand.open_centre),
+                "spoon_grasp",
+                _t(spoon),
+            ),
+        ),
+        (
+            "right",
+            Aim(("dip", "stir"), "spoon_tip", _t(tip_in_wrist), "cup", _t(cup_axis), "cup_up"),
+        ),
     )
     # The operator watches the cup in the other hand too and, from the lift until the
     # spoon comes over it, turns that wrist about the grasp to keep it upright (see
@@ -196,13 +216,56 @@ def stir_in_cup_script(
     # then (dev seeds 0-1, perfect operator, dexteleop in the loop) cut the stirring from
     # 3.0 turns to 1.5.
     upright = UprightServo("left", ("lift", "hold"), tuple(float(v) for v in cup_hand.centre))
+    checks = (
+        GraspCheck(
+            "left",
+            "cup",
+            "left_grasp",
+            "lift",
+            0.25 * lift_height,  # the arm trails: the hand is not fully up by the phase end
+            ("hold",),
+            0.03,
+            "approach",
+            _t(cup),
+        ),
+        GraspCheck(
+            "right",
+            "spoon_grasp",
+            "right_grasp",
+            "pull out",
+            0.5 * _SPOON_PULL,
+            ("transport", "dip", "stir"),
+            0.03,
+            "reach spoon",
+            _t(spoon),
+        ),
+    )
     return OperatorScript(
         hands,
         "stir_in_cup",
         over_closure_scale=STIR_OVER_CLOSURE_SCALE,
-        tip_servo=servo if vision else None,
+        aims=aims if vision else (),
         upright_servo=upright if vision else None,
+        checks=checks if vision else (),
+        # The spoon goes over the cup once the cup is up, and the cup is held until the
+        # spoon is out (waits on the right hand delay the left).
+        waits=(
+            Wait("right", "transport", "left", "lift"),
+            Wait("left", "steady", "right", "lift out"),
+        ),
+        # The operator waits for the robot hand to reach the spoon before pinching, and
+        # for the robot's spoon to arrive over the cup before dipping.
+        settles=(
+            Settle("right", "pinch", "right_grasp"),
+            Settle("right", "dip", "spoon_tip"),
+        )
+        if vision
+        else (),
     )
+
+
+def _t(v: NDArray) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
 
 
 # The spoon arrives over the cup at this script time [s] (before the speed factor).
@@ -224,6 +287,7 @@ class _CupHand(NamedTuple):
     at_grip: tuple[float, float, float]
     lifted: tuple[float, float, float]
     centre: NDArray[np.float64]  # the robot grasp centre in the wrist frame [m]
+    open_centre: NDArray[np.float64]  # the same with the hand open (before the close) [m]
 
 
 def _plan_cup_hand(
@@ -262,6 +326,7 @@ def _plan_cup_hand(
         wrist_at(grip),
         wrist_at(lifted),
         centre,
+        _pad_centre(left.pads(cup_open)),
     )
 
 
@@ -279,6 +344,7 @@ class _SpoonHand(NamedTuple):
     stir_centre: NDArray[np.float64]  # centre of the tip's stirring circle [m]
     cup_axis: NDArray[np.float64]  # the held cup's axis point at its base [m]
     tip_at: Callable[[NDArray[np.float64]], tuple[float, float, float]]
+    open_centre: NDArray[np.float64]  # robot grasp centre of the open tripod, wrist frame [m]
 
 
 def _plan_spoon_hand(
@@ -336,6 +402,7 @@ def _plan_spoon_hand(
         stir_c,
         cup_axis,
         tip_at,
+        _pad_centre(RobotHandPreview("right", robot_hand_scale=robot_hand_scale).pads(tripod_open)),
     )
 
 
@@ -353,3 +420,8 @@ def _stir_steps(hand: _SpoonHand, loops: int, loop_radius: float, steps: list[tu
             t += _LOOP_S / _LOOP_POINTS
             steps.append((t, hand.tip_at(p), qs, tripod, "stir"))
     return t
+
+
+def _pad_centre(pads: NDArray) -> NDArray[np.float64]:
+    """Midway between the thumb pad and the middle of the index and middle pads [m]."""
+    return 0.5 * (pads[0] + 0.5 * (pads[1] + pads[2]))

@@ -9,6 +9,7 @@ from dexteleop.sim_operator.operator_script import OperatorScript
 from dexteleop.tasks.stir_in_cup.operator_script import stir_in_cup_script
 from dexteleop.tasks.stir_in_cup.preset import PRESETS, StirInCupPreset
 from dexteleop.tasks.stir_in_cup.render import render_stir_in_cup
+from dexteleop.tasks.stir_in_cup.scene import SPOON_GRASP_SITE as SPOON_GRASP
 from dexteleop.tasks.stir_in_cup.scene import StirInCupTask
 from dexteleop.tasks.stir_in_cup.stage_detector import CUP, SPOON_TIP
 from dexteleop.tasks.task_spec import Layout, TaskSpec
@@ -32,10 +33,17 @@ def _operator_script(
     )
 
 
-def _operator_view(state: TaskState) -> tuple[NDArray[np.float64], ...]:
-    """Where the cup sits in the other hand (base centre, axis) and where the bowl is."""
+def _operator_view(
+    state: TaskState,
+) -> tuple[dict[str, NDArray[np.float64]], dict[str, NDArray[np.float64]]]:
+    """Where the cup is (base centre, axis), the spoon's handle grip point and its bowl."""
     cup = state.objects[CUP]
-    return cup.pos, cup.rotation()[:, 2], state.points[SPOON_TIP]
+    points = {
+        "cup": cup.pos,
+        "spoon_grasp": state.points[SPOON_GRASP],
+        "spoon_tip": state.points[SPOON_TIP],
+    }
+    return points, {"cup_up": cup.rotation()[:, 2]}
 
 
 TASK = TaskSpec(

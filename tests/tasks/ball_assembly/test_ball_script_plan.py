@@ -33,22 +33,28 @@ def test_hold_is_a_fingertip_grasp_of_the_robot_pads(plan) -> None:
     frames, preview = plan
     P = _pads_world(frames["hold"], preview)
     fingers = 0.5 * (P[1] + P[2])
-    # The robot's thumb and index/middle pads meet the ball at its centre height (an
-    # equatorial fingertip grasp, not a cage 2.5 cm lower), across its diameter.
-    np.testing.assert_allclose(0.5 * (P[0] + fingers), BALL, atol=0.004)
+    # The robot's thumb and index/middle pads meet the ball just below its equator (a
+    # fingertip grasp that cradles it, not a cage 2.5 cm lower), across its diameter.
+    seat = np.array([0.0, 0.0, ts._SEAT_DEPTH])
+    assert 0.0 < ts._SEAT_DEPTH < 0.3 * R_BALL
+    np.testing.assert_allclose(0.5 * (P[0] + fingers), BALL - seat, atol=0.004)
     assert np.linalg.norm(fingers - P[0]) == pytest.approx(2 * (R_BALL + PAD_RADIUS), abs=0.002)
 
 
-def test_ball_is_aimed_at_the_socket_with_the_practised_correction(plan) -> None:
+def test_ball_is_planned_into_the_socket_and_watched_there(plan) -> None:
     frames, preview = plan
     P = _pads_world(frames["place"], preview)
     centre = 0.5 * (P[0] + 0.5 * (P[1] + P[2]))
-    np.testing.assert_allclose(centre, HOLDER + np.asarray(ts._PLACE_CORRECTION), atol=0.004)
+    np.testing.assert_allclose(centre, HOLDER - [0.0, 0.0, ts._SEAT_DEPTH], atol=0.004)
+    # No practised offset: the operator lines the seen ball up with the socket.
+    aims = {a.labels: a for _, a in ball_assembly_script(BALL, R_BALL, HOLDER).aims}
+    assert aims[("align",)].point == "ball" and aims[("place",)].point == "ball"
+    np.testing.assert_allclose(aims[("place",)].anchor_planned, HOLDER)
 
 
 def test_release_clears_the_ball_before_the_hand_lifts(plan) -> None:
     frames, preview = plan
-    ball = HOLDER + np.asarray(ts._PLACE_CORRECTION)
+    ball = HOLDER
     release, wait, retreat = frames["release"], frames["wait"], frames["retreat"]
     for kf in (release, wait):
         P = _pads_world(kf, preview)

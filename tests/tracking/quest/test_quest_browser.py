@@ -29,6 +29,7 @@ pytestmark = pytest.mark.browser
 REPO = Path(__file__).resolve().parents[3]
 IWER_JS = REPO / "web" / "node_modules" / "iwer" / "build" / "iwer.js"
 CHROMIUM = os.environ.get("DEXTELEOP_CHROMIUM") or shutil.which("chromium") or ""
+LAN_HOST = "quest-host.test"
 CHROMIUM_FLAGS = [
     "--headless=new",
     "--no-sandbox",
@@ -39,6 +40,9 @@ CHROMIUM_FLAGS = [
     "--disable-component-update",
     "--disable-sync",
     "--no-first-run",
+    # A host name that is not localhost, for the page as a LAN address serves it: over plain
+    # HTTP it is not a secure context (127.0.0.0/8 and localhost are).
+    f"--host-resolver-rules=MAP {LAN_HOST} 127.0.0.1",
 ]
 
 # Installs the emulated Quest 3 before the page runs, and records the emulator's own joint
@@ -220,4 +224,61 @@ def test_wrong_token_is_refused(browser, source):
     page.wait_for_function("window.dexteleop && window.dexteleop.refused", timeout=20000)
     assert source.server.num_clients == 0 and source.status().frames_accepted == 0
     assert source.server.refused >= 2
+    page.close()
+
+
+# Why "Enter VR" is off, by case: what the page is given before it loads, where it is
+# opened from, and the reason it must name.
+UNAVAILABLE = {
+    "no-webxr": ("delete Navigator.prototype.xr;", "127.0.0.1", "has no WebXR"),
+    "no-immersive-vr": (
+        "navigator.xr.isSessionSupported = () => Promise.resolve(false);",
+        "127.0.0.1",
+        "cannot start a VR session",
+    ),
+    "insecure": (None, LAN_HOST, "is not a secure origin"),
+}
+
+
+@pytest.mark.parametrize("reason", list(UNAVAILABLE))
+def test_the_page_says_why_enter_vr_is_unavailable_and_what_to_do(browser, source, reason):
+    script, host, why = UNAVAILABLE[reason]
+    port = source.server.http_port
+    page = browser.new_page()
+    if script:
+        page.add_init_script(script)
+    page.goto(f"http://{host}:{port}/?token={source.token}")
+    page.wait_for_selector("#xr-help:not([hidden])", timeout=20000)
+    assert page.get_attribute("#xr-help", "data-reason") == reason
+    assert page.evaluate("window.dexteleop.xrUnavailable") == reason
+    assert page.is_disabled("#enter")
+    assert page.evaluate("window.isSecureContext") is (reason != "insecure")
+    text = " ".join(page.inner_text("#xr-help").split())
+    assert "Enter VR is unavailable: " in text and why in text, text
+    for advice in (
+        "Meta Quest browser",
+        f"adb reverse tcp:{port} tcp:{port}",
+        f"http://localhost:{port}/?token={source.token}",
+        "https://",
+        "accept its certificate first",
+        "WebXR emulator",
+        "iwer",
+    ):
+        assert advice in text, (advice, text)
+    # The connection status below keeps its own line; the reason stays.
+    page.wait_for_function("window.dexteleop.connected", timeout=20000)
+    assert page.is_visible("#xr-help")
+    page.close()
+
+
+def test_under_the_emulator_the_page_enters_vr_and_shows_no_reason(browser, source):
+    page = browser.new_page()
+    page.add_init_script(path=str(IWER_JS))
+    page.add_init_script(SETUP_JS)
+    page.goto(f"http://127.0.0.1:{source.server.http_port}/?token={source.token}")
+    page.wait_for_function("!document.getElementById('enter').disabled", timeout=20000)
+    assert not page.is_visible("#xr-help")
+    assert page.evaluate("window.dexteleop.xrUnavailable") is None
+    page.click("#enter")
+    page.wait_for_function("window.dexteleop.xrFrames > 5", timeout=20000)
     page.close()

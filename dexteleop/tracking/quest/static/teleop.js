@@ -23,7 +23,7 @@
   // Visible to tests and to the browser console.
   const stats = (window.dexteleop = {
     connected: false, connects: 0, sent: 0, dropped: 0, xrFrames: 0, images: 0,
-    feedback: null, refused: false, lastError: "",
+    feedback: null, refused: false, lastError: "", xrUnavailable: null,
   });
 
   // ---------------------------------------------------------------- WebSocket
@@ -263,14 +263,60 @@
     }
   }
 
+  // ---------------------------------------------------------------- why Enter VR is off
+  // Shown next to the button: why no VR session can start here, and what to do instead.
+  const helpEl = document.getElementById("xr-help");
+  const REASONS = {
+    "insecure": () => location.origin + " is not a secure origin, and browsers grant WebXR " +
+      "only to pages served over HTTPS or from http://localhost.",
+    "no-webxr": () => "this browser has no WebXR (navigator.xr is missing).",
+    "no-immersive-vr": () => "this browser has WebXR but cannot start a VR session " +
+      "(immersive-vr is not supported: no headset).",
+  };
+  function explainUnavailable(reason, detail) {
+    stats.xrUnavailable = reason;
+    // The plain-HTTP port to forward over USB: this page's, or the server's default.
+    const port = location.protocol === "http:" ? location.port || "80" : "8080";
+    const lines = [
+      "Open this page in the Meta Quest browser on the headset.",
+      "USB cable (plain HTTP): run adb reverse tcp:" + port + " tcp:" + port +
+        " on this computer, then open http://localhost:" + port + "/" + location.search +
+        " in the headset.",
+      "Wi-Fi: open the https:// address that dexteleop-quest-serve printed (port 8443 by " +
+        "default) and accept its certificate first (Advanced, then Proceed).",
+      "Testing on a desktop: use a WebXR emulator, e.g. Meta's Immersive Web Emulator " +
+        "browser extension or its runtime iwer, on http://localhost:" + port + "/" +
+        location.search + ".",
+    ];
+    const why = document.createElement("p");
+    const head = document.createElement("b");
+    head.textContent = "Enter VR is unavailable: ";
+    why.append(head, REASONS[reason]() + (detail ? " (" + detail + ")" : ""));
+    const list = document.createElement("ul");
+    for (const text of lines) {
+      const li = document.createElement("li");
+      li.textContent = text;
+      list.append(li);
+    }
+    helpEl.replaceChildren(why, list);
+    helpEl.dataset.reason = reason;
+    helpEl.hidden = false;
+    button.disabled = true;
+    button.title = "Enter VR is unavailable: " + REASONS[reason]();
+  }
+
   button.addEventListener("click", enterXR);
-  if (navigator.xr) {
-    navigator.xr.isSessionSupported("immersive-vr").then((ok) => {
-      button.disabled = !ok;
-      if (!ok) statusEl.textContent = "immersive-vr is not supported in this browser";
-    });
+  if (!navigator.xr) {
+    // Browsers hide navigator.xr on insecure origins, so that is the likelier cause.
+    explainUnavailable(window.isSecureContext ? "no-webxr" : "insecure");
   } else {
-    statusEl.textContent = "WebXR is not available (needs HTTPS or http://localhost)";
+    navigator.xr.isSessionSupported("immersive-vr").then(
+      (ok) => {
+        if (ok) { button.disabled = false; helpEl.hidden = true; button.title = ""; }
+        else explainUnavailable("no-immersive-vr");
+      },
+      (e) => explainUnavailable("no-immersive-vr", String(e)),
+    );
   }
   connect();
   showStatus();

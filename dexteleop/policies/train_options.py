@@ -1,0 +1,36 @@
+"""The options ``dexteleop-train`` adds to ``lerobot-train``, and their checks, without
+LeRobot: the command checks them before it imports LeRobot and torch.
+:class:`~dexteleop.policies.tactile_training.DexTeleopTrainConfig` is LeRobot's
+``TrainPipelineConfig`` plus these."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from dexteleop.configs.train_presets import train_preset
+
+
+@dataclass
+class TrainOptions:
+    """The dexteleop options of ``dexteleop-train``.
+
+    Attributes:
+        tactile: train with the tactile state as ``observation.environment_state``.
+        preset: training flags for a known scale (``dexteleop.configs.train_presets``);
+            applied by :func:`~dexteleop.policies.tactile_training.train_args` before
+            parsing, command-line flags win.
+        merged_dir: where several ``--dataset.repo_id=[...]`` datasets are merged.
+    """
+
+    tactile: bool = True
+    preset: str | None = None
+    merged_dir: Path = Path("outputs/datasets")
+
+    def __post_init__(self) -> None:
+        # Cooperative: in DexTeleopTrainConfig, LeRobot's TrainPipelineConfig comes next.
+        parent = getattr(super(), "__post_init__", None)
+        if parent is not None:
+            parent()
+        if self.preset is not None:
+            train_preset(self.preset)  # raises ConfigError naming the presets
