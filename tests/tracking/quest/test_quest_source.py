@@ -29,8 +29,13 @@ def frames():
 
 @pytest.fixture()
 def source(tmp_path):
+    # The server's handshake timeout as generous as the clients' below: on a loaded 2-core
+    # machine a TLS handshake has taken over the default 5 s, and the server then closed
+    # the connection before the client's own timeout (these tests are not about speed).
     src = QuestTrackingSource(
-        QuestServerConfig(https_port=0, http_port=0, cert_dir=str(tmp_path)),
+        QuestServerConfig(
+            https_port=0, http_port=0, cert_dir=str(tmp_path), handshake_timeout_s=30.0
+        ),
         lost_timeout_s=0.3,
     )
     src.connect()
