@@ -6,8 +6,7 @@ modules do not).
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from dexteleop.lazy_exports import lazy_attributes
 
 _EXPORTS = {
     "DatasetSchema": "dexteleop.datasets.dataset_schema",
@@ -22,8 +21,4 @@ _EXPORTS = {
 
 __all__ = sorted(_EXPORTS)
 
-
-def __getattr__(name: str) -> Any:
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_attributes(__name__, _EXPORTS)

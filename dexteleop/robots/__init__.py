@@ -6,8 +6,7 @@ models) does not pull in LeRobot and torch.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from dexteleop.lazy_exports import lazy_attributes
 
 _EXPORTS = {
     "DexTeleopBimanualConfig": "dexteleop.robots.config_dexteleop_bimanual",
@@ -18,8 +17,4 @@ _EXPORTS = {
 
 __all__ = ["DexTeleopBimanual", "DexTeleopBimanualConfig", "SimCameraConfig", "TactileSensorConfig"]
 
-
-def __getattr__(name: str) -> Any:
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_attributes(__name__, _EXPORTS)
