@@ -16,7 +16,7 @@ to show where drops come from.
 Usage::
 
     python benchmarks/bench_record.py [--seconds 60] [--episodes 1] [--viewer none rrd display]
-        [--sync] [--no_realtime] [--helper_nice 5]
+        [--sync] [--no_realtime] [--helper_nice 5] [--tactile_images]
 
 ``--episodes N`` records N consecutive episodes in one session (what a user's session
 does: encoder and viewer start-up fall in the first) and reports each one's dropped
@@ -57,6 +57,7 @@ from dexteleop.models.bimanual_constants import CAMERA_NAMES
 from dexteleop.robots.config_dexteleop_bimanual import (
     DexTeleopBimanualConfig,
     SimCameraConfig,
+    TactileSensorConfig,
 )
 
 
@@ -78,7 +79,12 @@ def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any
     rrd = work / f"{viewer}.rrd" if viewer == "rrd" else None
     cams = {n: SimCameraConfig(args.width, args.height) for n in CAMERA_NAMES[: args.cameras]}
     cfg = DexTeleopRecordConfig(
-        robot=DexTeleopBimanualConfig(fps=args.fps, cameras=cams, task=args.task),
+        robot=DexTeleopBimanualConfig(
+            fps=args.fps,
+            cameras=cams,
+            task=args.task,
+            tactile=TactileSensorConfig(images=args.tactile_images),
+        ),
         teleop=DexTeleopQuestConfig(
             source="scripted", fps=args.fps, residual=ResidualConfig(method="dexteleop")
         ),
@@ -208,6 +214,11 @@ def main() -> None:
     ap.add_argument("--fps", type=int, default=30)
     ap.add_argument("--task", default="ball_assembly")
     ap.add_argument(
+        "--tactile_images",
+        action="store_true",
+        help="also record the ten 240x240 fingertip deformation maps (robot.tactile.images)",
+    )
+    ap.add_argument(
         "--viewer", nargs="+", default=["none", "rrd"], choices=["none", "rrd", "display"]
     )
     ap.add_argument("--sync", action="store_true", help="render inside the tick (old design)")
@@ -246,6 +257,7 @@ def main() -> None:
             child += ["--height", str(args.height), "--cameras", str(args.cameras)]
             child += ["--fps", str(args.fps), "--task", args.task] + (["--sync"] * args.sync)
             child += ["--no_realtime"] * args.no_realtime + ["--helper_nice", str(args.helper_nice)]
+            child += ["--tactile_images"] * args.tactile_images
             subprocess.run(child, check=True)
             runs.append(json.loads(Path(tmp.name).read_text()))
     out = {
@@ -257,6 +269,9 @@ def main() -> None:
         "episode_s": args.seconds,
         "episodes_per_session": args.episodes,
         "task": args.task,
+        "tactile_images": "10 x 240x240 synthetic deformation maps"
+        if args.tactile_images
+        else None,
         "cameras_rendered": "inside the tick" if args.sync else "render worker process",
         "realtime": not args.no_realtime,
         "helper_nice": 0 if args.no_realtime else args.helper_nice,

@@ -2,7 +2,7 @@
 
 Every ``lerobot-train`` flag works as is (``--dataset.*``, ``--policy.*``, ``--env.*``,
 ``--steps``, ``--batch_size``, ``--output_dir``, ``--resume``, ...), plus ``--tactile``,
-``--preset`` and ``--merged_dir``
+``--tactile_images``, ``--preset`` and ``--merged_dir``
 (:class:`~dexteleop.policies.tactile_training.DexTeleopTrainConfig`).
 
 Multi-GPU: ``accelerate launch --multi_gpu --num_processes=N -m dexteleop.cli.train ...``
@@ -23,7 +23,8 @@ if TYPE_CHECKING:
     from dexteleop.policies.tactile_training import DexTeleopTrainConfig
 
 LIGHT_FLAGS = LightFlags(TrainOptions, left_out=None)
-"""Checked before LeRobot is imported: ``--tactile``, ``--preset``, ``--merged_dir``."""
+"""Checked before LeRobot is imported: ``--tactile``, ``--tactile_images``, ``--preset``,
+``--merged_dir``."""
 
 
 def _train_args(args: list[str]) -> list[str]:

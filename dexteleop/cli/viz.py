@@ -33,7 +33,7 @@ class VizConfig:
         save: write an ``.rrd`` here.
         mode: ``none`` (file only), ``auto``, ``spawn``, ``serve`` or ``connect``.
         url: viewer URL for ``connect``.
-        image_every: log every n-th camera frame.
+        image_every: log every n-th camera frame (and fingertip deformation mosaic).
         f_min, f_max: force window [N] (default: from the dataset's ``meta/dexteleop.json``).
     """
 
@@ -68,13 +68,16 @@ def run(cfg: VizConfig) -> dict[str, object]:
     from dexteleop.datasets.rerun_view import RerunView, make_blueprint, open_recording
 
     cameras: list[str] = []
+    tactile_images = False  # episode MCAPs hold no deformation maps
     if cfg.mcap is None:
         from lerobot.datasets.dataset_metadata import LeRobotDatasetMetadata
 
         assert cfg.repo_id is not None and cfg.root is not None
         meta = LeRobotDatasetMetadata(cfg.repo_id, root=cfg.root)
-        cameras = list(DatasetSchema.from_features(meta.features).cameras)
-    blueprint = make_blueprint(cameras)
+        schema = DatasetSchema.from_features(meta.features)
+        cameras = list(schema.cameras)
+        tactile_images = schema.tactile_images
+    blueprint = make_blueprint(cameras, tactile_images)
     rec, url = open_recording(
         "dexteleop_viz", rrd_path=cfg.save, mode=cfg.mode, url=cfg.url, blueprint=blueprint
     )

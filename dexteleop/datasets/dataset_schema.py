@@ -10,6 +10,7 @@ key                                  shape      content
 ``observation.tactile.contact_point``(30,)      fingertip contact point, world [m]
 ``observation.tactile.activation``   (10,)      contact activation weight [0, 1]
 ``observation.images.<camera>``      (H, W, 3)  camera video
+``observation.tactile.deform.<tip>`` (240, 240, 3) fingertip deformation video (optional)
 ``action``                           (56,)      joint targets sent, ``q_final`` [rad]
 ``teleop.q_tele``                    (56,)      retargeted command before the residual [rad]
 ``teleop.dq``                        (56,)      tactile residual [rad]
@@ -34,10 +35,12 @@ from dexteleop.datasets.teleop_step import TeleopStep
 from dexteleop.errors import RecordingError
 from dexteleop.models.bimanual_constants import (
     CONTACT_KEYS,
+    DEFORM_KEYS,
     FINGERTIPS,
     FORCE_KEYS,
     JOINT_KEYS,
 )
+from dexteleop.models.sharpa_wave_constants import DEFORM_SHAPE
 from dexteleop.tracking.hand_joints import OPENXR_JOINT_NAMES
 
 STATE = "observation.state"
@@ -45,6 +48,8 @@ FORCE = "observation.tactile.force"
 CONTACT_POINT = "observation.tactile.contact_point"
 ACTIVATION = "observation.tactile.activation"
 IMAGE_PREFIX = "observation.images."
+DEFORM_PREFIX = "observation.tactile.deform."
+DEFORM_IMAGE_KEYS: tuple[str, ...] = tuple(DEFORM_PREFIX + t for t in FINGERTIPS)
 ACTION = "action"
 Q_TELE = "teleop.q_tele"
 DQ = "teleop.dq"
@@ -73,14 +78,20 @@ class DatasetSchema:
 
     Args:
         cameras: camera name -> (height, width) [px], in the robot's camera order.
+        tactile_images: the ten fingertip deformation maps as video streams.
     """
 
     cameras: Mapping[str, tuple[int, int]]
+    tactile_images: bool = False
 
     @classmethod
     def from_robot_config(cls, config: Any) -> DatasetSchema:
-        """The schema for a ``DexTeleopBimanualConfig`` (its ``cameras`` dict)."""
-        return cls({name: (cam.height, cam.width) for name, cam in config.cameras.items()})
+        """The schema for a ``DexTeleopBimanualConfig`` (``cameras``, ``tactile.images``)."""
+        tactile = getattr(config, "tactile", None)
+        return cls(
+            {name: (cam.height, cam.width) for name, cam in config.cameras.items()},
+            tactile_images=bool(getattr(tactile, "images", False)),
+        )
 
     @classmethod
     def from_features(cls, features: Mapping[str, Mapping[str, Any]]) -> DatasetSchema:
@@ -90,7 +101,7 @@ class DatasetSchema:
             for k, ft in features.items()
             if k.startswith(IMAGE_PREFIX)
         }
-        return cls(cams)
+        return cls(cams, tactile_images=any(k in features for k in DEFORM_IMAGE_KEYS))
 
     @property
     def image_keys(self) -> dict[str, str]:
@@ -112,6 +123,13 @@ class DatasetSchema:
                 "shape": (h, w, 3),
                 "names": ["height", "width", "channels"],
             }
+        if self.tactile_images:
+            for key in DEFORM_IMAGE_KEYS:
+                feats[key] = {
+                    "dtype": "video",
+                    "shape": (*DEFORM_SHAPE, 3),
+                    "names": ["height", "width", "channels"],
+                }
         feats[ACTION] = _vector(JOINT_KEYS)
         feats[Q_TELE] = _vector(JOINT_KEYS)
         feats[DQ] = _vector(JOINT_KEYS)
@@ -138,7 +156,7 @@ class DatasetSchema:
             raise RecordingError(
                 f"dataset features do not match the recorder's: missing {missing}, "
                 f"unexpected {extra}, different shape or dtype {bad} "
-                "(resume with the same cameras and image sizes)"
+                "(resume with the same cameras, image sizes and robot.tactile.images)"
             )
 
     def build_frame(
@@ -160,10 +178,14 @@ class DatasetSchema:
             }
             for name, key in self.image_keys.items():
                 frame[key] = observation[name]
+            if self.tactile_images:
+                for obs_key, key in zip(DEFORM_KEYS, DEFORM_IMAGE_KEYS, strict=True):
+                    frame[key] = _grey_rgb(observation[obs_key])
         except KeyError as e:
             raise RecordingError(
                 f"observation lacks key {e.args[0]!r}; expected the robot's joint, tactile "
-                f"and camera keys (cameras {list(self.cameras)})"
+                f"and camera keys (cameras {list(self.cameras)}, tactile images "
+                f"{self.tactile_images})"
             ) from None
         frame[ACTION] = np.asarray(step.q_final, dtype=np.float32)
         frame[Q_TELE] = np.asarray(step.q_tele, dtype=np.float32)
@@ -175,6 +197,21 @@ class DatasetSchema:
         frame[FRAME_TIME] = np.array([step.frame_time], dtype=np.float64)
         frame["task"] = task
         return frame
+
+
+_BLANK_MAP = np.zeros((*DEFORM_SHAPE, 3), dtype=np.uint8)
+_BLANK_MAP.flags.writeable = False
+
+
+def _grey_rgb(image: Any) -> NDArray[np.uint8]:
+    """A contiguous (H, W, 3) uint8 copy of a grey map given as (H, W) or (H, W, 3) (the
+    robot hands over a read-only three-channel view of one level): what the video encoder
+    copies fast. Blank maps (most fingertips, most of the time) share one array."""
+    a = np.asarray(image)
+    grey = a[..., 0] if a.ndim == 3 else a
+    if grey.shape == DEFORM_SHAPE and not grey.any():
+        return _BLANK_MAP
+    return np.dstack((grey, grey, grey)).astype(np.uint8, copy=False)
 
 
 def _gather(observation: Mapping[str, Any], keys: tuple[str, ...]) -> NDArray[np.float32]:

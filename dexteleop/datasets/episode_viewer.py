@@ -2,7 +2,9 @@
 
 What ``dexteleop-viz`` shows: the robot in 3D from the model geometry, the tracked human
 hands, fingertip force arrows at the contact points, ``q_tele`` against ``q_final`` per
-joint, force time series with the force window and the cameras (:class:`RerunView`).
+joint, force time series with the force window, the cameras and, where the dataset has
+them (``observation.tactile.deform.<tip>``), the fingertip deformation maps as one mosaic
+(:class:`RerunView`).
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dexteleop.datasets.dataset_schema import DatasetSchema, frame_arrays
+from dexteleop.datasets.dataset_schema import DEFORM_IMAGE_KEYS, DatasetSchema, frame_arrays
 from dexteleop.datasets.episode_writer import DATASET_JSON
 from dexteleop.datasets.raw_stream_logger import (
     COMMAND_TOPIC,
@@ -45,16 +47,25 @@ def log_dataset_episode(view: RerunView, repo_id: str, root: Path, episode: int)
     ds = LeRobotDataset(repo_id, root=root, episodes=[episode])
     if len(ds) == 0:
         raise RecordingError(f"episode {episode} of {str(root)!r} has no frames")
-    keys = DatasetSchema.from_features(ds.meta.features).image_keys
+    schema = DatasetSchema.from_features(ds.meta.features)
+    keys = schema.image_keys
     for i in range(len(ds)):
         item = ds[i]
         images = None
+        deform = None
         if i % view.image_every == 0:
+            # Video frames come back as float (3, H, W) in [0, 1].
             images = {
                 name: (item[key].permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
                 for name, key in keys.items()
             }
-        view.log_frame_arrays(float(item["timestamp"]), i, frame_arrays(item), images)
+            if schema.tactile_images:
+                # Grey maps: channel 0 carries the level.
+                deform = [
+                    (item[key][0].numpy() * 255).round().astype(np.uint8)
+                    for key in DEFORM_IMAGE_KEYS
+                ]
+        view.log_frame_arrays(float(item["timestamp"]), i, frame_arrays(item), images, deform)
     return len(ds)
 
 

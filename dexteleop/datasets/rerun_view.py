@@ -9,6 +9,10 @@ Entity layout (see :func:`make_blueprint`):
 - ``world/tactile/{forces,contacts}``: force arrows at the contact points;
 - ``plots/joints/<branch>/<joint>``: ``q_tele`` against ``q_final`` [rad];
 - ``plots/force/<tip>``: ``|f|`` with the ``[f_min, f_max]`` window [N];
+- ``tactile/deform``: the ten fingertip deformation maps (``robot.tactile.images``) as one
+  grey mosaic (:func:`deform_mosaic`), JPEG-compressed like the cameras, at the camera rate
+  (an all-blank mosaic right after another is not sent again); ``tactile/deform/tips``
+  (static): a labelled outline per tile;
 - ``cameras/<camera>``: camera images, JPEG-compressed (``jpeg_quality``) every
   ``image_every``-th tick: raw 640x480 frames would be ~0.9 MB each.
 
@@ -36,6 +40,8 @@ from dexteleop.errors import ConfigError
 from dexteleop.models.bimanual_constants import (
     BRANCH_SLICES,
     CONTACT_KEYS,
+    DEFORM_KEYS,
+    FINGERS,
     FINGERTIPS,
     FORCE_KEYS,
     JOINT_KEYS,
@@ -61,6 +67,39 @@ HAND_CHAINS: tuple[tuple[int, ...], ...] = (
     *((1, *range(s, s + 5)) for s in (6, 11, 16, 21)),
 )
 _SIDE_COLORS = {"left": (60, 140, 255), "right": (255, 120, 60)}
+
+DEFORM_ENTITY = "tactile/deform"
+MOSAIC_GAP = 4  # px between tiles
+MOSAIC_FILL = 96  # grey level of the gaps: tells a blank map's black edge from its neighbour's
+
+
+def deform_mosaic(
+    maps: Sequence[NDArray[np.uint8]], gap: int = MOSAIC_GAP, fill: int = MOSAIC_FILL
+) -> NDArray[np.uint8]:
+    """The ten fingertip deformation maps as one grey image, for a single cheap log call.
+
+    Layout, without drawn labels: map ``k`` (``FINGERTIPS`` order) is the tile at row
+    ``k // 5`` (0 the left hand, 1 the right), column ``k % 5`` (thumb, index, middle, ring,
+    pinky); with (H, W) maps the tile's top-left pixel is ``(row * (H + gap), col * (W +
+    gap))``, the mosaic is ``(2 H + gap, 5 W + 4 gap)`` and the gaps hold level ``fill``.
+
+    Args:
+        maps: ten (H, W) or (H, W, C) uint8 maps; channel 0 is used (the level is
+            replicated in the channels), level 255 = ``DEFORM_RANGE_MM`` indentation.
+        gap: pixels between tiles.
+        fill: grey level of the gaps.
+    """
+    if len(maps) != len(FINGERTIPS):
+        raise ValueError(f"{len(maps)} deformation maps; expected {len(FINGERTIPS)}")
+    h, w = maps[0].shape[:2]
+    cols = len(FINGERS)
+    rows = len(FINGERTIPS) // cols
+    out = np.full((rows * h + (rows - 1) * gap, cols * w + (cols - 1) * gap), fill, np.uint8)
+    for k, m in enumerate(maps):
+        r, c = divmod(k, cols)
+        y, x = r * (h + gap), c * (w + gap)
+        out[y : y + h, x : x + w] = m if m.ndim == 2 else m[..., 0]
+    return out
 
 
 class RobotGeometry:
@@ -154,8 +193,9 @@ class RobotGeometry:
         return {k: self._archetype(k, g) for k, g in self._kinds.items()}
 
 
-def make_blueprint(cameras: Sequence[str]) -> rrb.Blueprint:
-    """3D robot view and cameras on the left, force and joint plots on the right."""
+def make_blueprint(cameras: Sequence[str], tactile_images: bool = False) -> rrb.Blueprint:
+    """3D robot view and cameras on the left; on the right the fingertip deformation maps
+    (with ``tactile_images``) above the force and joint plots."""
     left: list[Any] = [rrb.Spatial3DView(origin="world", name="Robot and hands")]
     if cameras:
         left.append(
@@ -167,10 +207,18 @@ def make_blueprint(cameras: Sequence[str]) -> rrb.Blueprint:
             for b in BRANCHES
         ]
     )
-    right = rrb.Vertical(
+    right_views: list[Any] = [
         rrb.TimeSeriesView(origin="plots/force", name="Fingertip force |f| and [f_min, f_max] [N]"),
         joints,
-    )
+    ]
+    if tactile_images:
+        right_views.insert(
+            0,
+            rrb.Spatial2DView(
+                origin=DEFORM_ENTITY, name="Fingertip deformation (rows: left, right hand)"
+            ),
+        )
+    right = rrb.Vertical(*right_views)
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(*left, row_shares=[3, 1][: len(left)]), right, column_shares=[3, 2]
@@ -266,6 +314,8 @@ class RerunView:
         self.series_every = max(1, fps // 2)
         self._rows: list[tuple[float, int, NDArray, NDArray, NDArray]] = []
         self._tick = 0
+        self._deform_tiles_logged = False
+        self._deform_blank = False  # the last mosaic logged had no contact on any map
         self._log_static()
 
     def _log_static(self) -> None:
@@ -370,6 +420,39 @@ class RerunView:
                 arch = rr.Image(images[name])
             self.rec.log(f"cameras/{name}", arch)
 
+    def log_deform(self, maps: Sequence[NDArray[np.uint8]]) -> None:
+        """The ten fingertip deformation maps (``FINGERTIPS`` order, uint8) as one mosaic."""
+        blank = not any(m.any() for m in maps)
+        if blank and self._deform_blank:
+            return  # the viewer still shows the last blank mosaic: skip the JPEG encode
+        mosaic = deform_mosaic(maps)
+        if not self._deform_tiles_logged:
+            self._log_deform_tiles(maps[0].shape[:2])
+        image = rr.Image(mosaic, color_model="L")
+        self.rec.log(
+            DEFORM_ENTITY,
+            image.compress(jpeg_quality=self.jpeg_quality) if self.jpeg_quality else image,
+        )
+        self._deform_blank = blank
+
+    def _log_deform_tiles(self, shape: tuple[int, ...]) -> None:
+        h, w = shape
+        cols = len(FINGERS)
+        self.rec.log(
+            f"{DEFORM_ENTITY}/tips",
+            rr.Boxes2D(
+                mins=[
+                    ((k % cols) * (w + MOSAIC_GAP), (k // cols) * (h + MOSAIC_GAP))
+                    for k in range(len(FINGERTIPS))
+                ],
+                sizes=[(w, h)] * len(FINGERTIPS),
+                labels=list(FINGERTIPS),
+                colors=[_SIDE_COLORS[t.split("_")[0]] for t in FINGERTIPS],
+            ),
+            static=True,
+        )
+        self._deform_tiles_logged = True
+
     # ---------------------------------------------------------------- ticks
     def log_tick(
         self,
@@ -399,6 +482,8 @@ class RerunView:
                 self.log_images({}, jpeg)
             else:
                 self.log_images({c: observation[c] for c in self.cameras if c in observation})
+            if DEFORM_KEYS[0] in observation:
+                self.log_deform([observation[k] for k in DEFORM_KEYS])
         self._tick += 1
         self.log_s.append(time.perf_counter() - t0)
 
@@ -438,8 +523,10 @@ class RerunView:
         frame: int,
         arrays: Mapping[str, NDArray],
         images: Mapping[str, NDArray[np.uint8]] | None = None,
+        deform: Sequence[NDArray[np.uint8]] | None = None,
     ) -> None:
-        """Log one dataset frame (``dataset_schema.frame_arrays`` output) at time ``t`` [s]."""
+        """Log one dataset frame (``dataset_schema.frame_arrays`` output) at time ``t`` [s];
+        ``deform``: the ten fingertip deformation maps, as :meth:`log_deform` takes them."""
         self.set_time(t, frame)
         self.log_robot(arrays["q"])
         self.log_tactile(arrays["force"], arrays["contact"])
@@ -447,3 +534,5 @@ class RerunView:
         self.log_hands(arrays["human_joints"], arrays["human_valid"])
         if images:
             self.log_images(images)
+        if deform is not None:
+            self.log_deform(deform)

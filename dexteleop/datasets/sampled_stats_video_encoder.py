@@ -10,6 +10,14 @@ save time) computes the same statistics on sampled frames (``sample_indices``: 2
 episodes of 30 s and longer, and hands each frame to PyAV as an array instead of through a
 PIL image (one copy less). The video itself is encoded from every frame, as before.
 
+Grey streams (the fingertip deformation maps ``observation.tactile.deform.*``: one level
+written into all three channels): statistics from channel 0 on every second row and
+column (120 x 120 of a 240 x 240 map, as many pixels as LeRobot samples of a 640 x 480
+camera), repeated for the three channels. Their three channels are equal, so this is the
+per-channel statistics of the subsample; full 3-channel statistics of ten 240 x 240 maps
+(LeRobot does not downsample below 300 px) cost about 15 ms per map and sample, which is
+more than the two cores of a small recording PC have to spare at 30 Hz.
+
 :class:`RecordingDataset` is a ``LeRobotDataset`` whose writer uses this encoder; the files
 it writes are stock LeRobot v3 datasets.
 """
@@ -35,6 +43,8 @@ from lerobot.datasets.video_utils import (
     VideoEncoderConfig,
 )
 
+from dexteleop.datasets.dataset_schema import DEFORM_PREFIX
+
 logger = logging.getLogger(__name__)
 
 # Frames between statistics updates. At 30 fps, 1800 // 6 = 300 samples for a 60 s episode
@@ -42,13 +52,153 @@ logger = logging.getLogger(__name__)
 STATS_STRIDE = 6
 
 
-class SampledStatsEncoderThread(threading.Thread):
-    """Encodes one camera's frames from a queue into an MP4; statistics every ``stride``.
+class StreamEncoder:
+    """One video stream: frames into an MP4, statistics every ``stride``-th frame.
 
-    Puts ``("ok", stats)`` (``RunningQuantileStats.get_statistics()``: per-channel
-    statistics of uint8 pixels) or ``("error", message)`` on ``result_queue`` when the
-    queue yields ``None`` or ``stop_event`` is set.
+    Args:
+        video_path: the MP4 to write.
+        fps: frame rate [Hz].
+        video_encoder: codec settings.
+        encoder_threads: threads of the codec (None: its default).
+        stride: frames between statistics updates.
+        grey: a grey stream (three equal channels): statistics from channel 0 on every
+            second row and column, repeated for the three channels (see the module
+            docstring).
     """
+
+    def __init__(
+        self,
+        video_path: Path,
+        fps: int,
+        video_encoder: VideoEncoderConfig,
+        encoder_threads: int | None = None,
+        stride: int = STATS_STRIDE,
+        grey: bool = False,
+    ) -> None:
+        if stride < 1:
+            raise ValueError(f"statistics stride {stride}; expected >= 1")
+        self.video_path = video_path
+        self.fps = fps
+        self.video_encoder = video_encoder
+        self.encoder_threads = encoder_threads
+        self.stride = stride
+        self.grey = grey
+        self.frames = 0
+        self.sampled = 0
+        self._stats = RunningQuantileStats()
+        self._container: Any = None
+        self._stream: Any = None
+
+    def add(self, image: np.ndarray) -> None:
+        """Encode one frame (and sample its statistics on the stride)."""
+        image = _hwc_uint8(image)
+        if self._container is None:
+            self._open(image.shape[1], image.shape[0])
+        frame = av.VideoFrame.from_ndarray(image, format="rgb24")
+        frame.pts = self.frames
+        frame.time_base = Fraction(1, self.fps)
+        for packet in self._stream.encode(frame):
+            self._container.mux(packet)
+        if self.frames % self.stride == 0:
+            if self.grey:
+                self._stats.update(_grey_sample(image))
+            else:
+                small = auto_downsample_height_width(image.transpose(2, 0, 1))
+                self._stats.update(small.reshape(small.shape[0], -1).T)
+            self.sampled += 1
+        self.frames += 1
+
+    def finish(self) -> dict[str, np.ndarray] | None:
+        """Flush and close the MP4; the statistics (None without a sampled frame)."""
+        if self._stream is not None:
+            for packet in self._stream.encode():
+                self._container.mux(packet)
+        self.close()
+        result = self._stats.get_statistics() if self.sampled else None
+        if result is not None and self.grey:
+            result = {k: v if k == "count" else np.repeat(v, 3) for k, v in result.items()}
+        return result
+
+    def close(self) -> None:
+        if self._container is not None:
+            self._container.close()
+            self._container = None
+
+    def _open(self, width: int, height: int) -> None:
+        self.video_path.parent.mkdir(parents=True, exist_ok=True)
+        container = av.open(str(self.video_path), "w")
+        options = self.video_encoder.get_codec_options(self.encoder_threads, as_strings=True)
+        stream = container.add_stream(self.video_encoder.vcodec, self.fps, options=options)
+        stream.pix_fmt = self.video_encoder.pix_fmt
+        stream.width, stream.height = width, height
+        stream.time_base = Fraction(1, self.fps)
+        self._container, self._stream = container, stream
+
+
+class GroupEncoderThread(threading.Thread):
+    """Encodes one or several streams, each from its own frame queue, in one thread.
+
+    The ten fingertip maps share one thread: ten threads each waking per frame cost more
+    in thread switches and the interpreter lock than the encoding itself. Frames are
+    taken round robin (one per stream per round, as the writer feeds them). Puts
+    ``("ok", stats)`` (per-channel statistics of uint8 pixels, or None) or
+    ``("error", message)`` on each stream's result queue when its queue yields ``None``,
+    or when ``stop_event`` is set.
+    """
+
+    def __init__(
+        self,
+        streams: list[tuple[StreamEncoder, queue.Queue, queue.Queue]],
+        stop_event: threading.Event,
+        name: str = "",
+    ) -> None:
+        super().__init__(daemon=True, name=f"dexteleop-encoder-{name}")
+        self.streams = streams
+        self.stop_event = stop_event
+
+    def run(self) -> None:
+        # FFmpeg's own log callback (as LeRobot's encoder threads install it): messages go
+        # to stderr filtered by FFmpeg's global level, which ``--verbose`` controls
+        # (datasets.ffmpeg_log), without a trip through Python logging per message.
+        av.logging.restore_default_callback()
+        live = list(range(len(self.streams)))
+        failed: str | None = None
+        try:
+            while live and not failed:
+                for i in list(live):
+                    encoder, frames, results = self.streams[i]
+                    image = self._next(frames)
+                    if image is _STOPPED:
+                        live = []
+                        break
+                    if image is None:  # end of this stream's episode
+                        results.put(("ok", encoder.finish()))
+                        live.remove(i)
+                        continue
+                    encoder.add(image)
+        except Exception as e:  # reported to the dataset writer, which raises it
+            logger.exception("video encoder thread %s failed", self.name)
+            failed = f"{type(e).__name__}: {e}"
+        finally:
+            for encoder, _, results in self.streams:
+                encoder.close()
+                if results.empty() and (failed or self.stop_event.is_set()):
+                    results.put(("error", failed) if failed else ("ok", None))
+
+    def _next(self, frames: queue.Queue) -> Any:
+        while True:
+            try:
+                return frames.get(timeout=1.0)
+            except queue.Empty:
+                if self.stop_event.is_set():
+                    return _STOPPED
+
+
+_STOPPED = object()
+
+
+class SampledStatsEncoderThread(GroupEncoderThread):
+    """One camera's frames from a queue into an MP4; statistics every ``stride``."""
 
     def __init__(
         self,
@@ -60,75 +210,29 @@ class SampledStatsEncoderThread(threading.Thread):
         stop_event: threading.Event,
         encoder_threads: int | None = None,
         stride: int = STATS_STRIDE,
+        grey: bool = False,
     ) -> None:
-        super().__init__(daemon=True, name=f"dexteleop-encoder-{video_path.stem}")
-        if stride < 1:
-            raise ValueError(f"statistics stride {stride}; expected >= 1")
-        self.video_path = video_path
-        self.fps = fps
-        self.video_encoder = video_encoder
-        self.frame_queue = frame_queue
-        self.result_queue = result_queue
-        self.stop_event = stop_event
-        self.encoder_threads = encoder_threads
-        self.stride = stride
-        self.frames = 0
-        self.sampled = 0
+        encoder = StreamEncoder(video_path, fps, video_encoder, encoder_threads, stride, grey)
+        super().__init__([(encoder, frame_queue, result_queue)], stop_event, video_path.stem)
+        self.encoder = encoder
 
-    def run(self) -> None:
-        container: Any = None
-        stream: Any = None
-        stats = RunningQuantileStats()
-        # FFmpeg's own log callback (as LeRobot's encoder threads install it): messages go
-        # to stderr filtered by FFmpeg's global level, which ``--verbose`` controls
-        # (datasets.ffmpeg_log), without a trip through Python logging per message.
-        av.logging.restore_default_callback()
-        try:
-            while True:
-                try:
-                    image = self.frame_queue.get(timeout=1.0)
-                except queue.Empty:
-                    if self.stop_event.is_set():
-                        break
-                    continue
-                if image is None:  # end of episode
-                    break
-                image = _hwc_uint8(image)
-                if container is None:
-                    container, stream = self._open(image.shape[1], image.shape[0])
-                frame = av.VideoFrame.from_ndarray(image, format="rgb24")
-                frame.pts = self.frames
-                frame.time_base = Fraction(1, self.fps)
-                for packet in stream.encode(frame):
-                    container.mux(packet)
-                if self.frames % self.stride == 0:
-                    small = auto_downsample_height_width(image.transpose(2, 0, 1))
-                    stats.update(small.reshape(small.shape[0], -1).T)
-                    self.sampled += 1
-                self.frames += 1
-            if stream is not None:
-                for packet in stream.encode():  # flush
-                    container.mux(packet)
-            if container is not None:
-                container.close()
-                container = None
-            self.result_queue.put(("ok", stats.get_statistics() if self.sampled else None))
-        except Exception as e:  # reported to the dataset writer, which raises it
-            logger.exception("video encoder for %s failed", self.video_path.name)
-            self.result_queue.put(("error", f"{type(e).__name__}: {e}"))
-        finally:
-            if container is not None:
-                container.close()
+    @property
+    def frames(self) -> int:
+        return self.encoder.frames
 
-    def _open(self, width: int, height: int) -> tuple[Any, Any]:
-        self.video_path.parent.mkdir(parents=True, exist_ok=True)
-        container = av.open(str(self.video_path), "w")
-        options = self.video_encoder.get_codec_options(self.encoder_threads, as_strings=True)
-        stream = container.add_stream(self.video_encoder.vcodec, self.fps, options=options)
-        stream.pix_fmt = self.video_encoder.pix_fmt
-        stream.width, stream.height = width, height
-        stream.time_base = Fraction(1, self.fps)
-        return container, stream
+    @property
+    def sampled(self) -> int:
+        return self.encoder.sampled
+
+
+def _grey_sample(image: np.ndarray) -> np.ndarray:
+    """Pixels (N, 1) of a grey (H, W, 3) frame's channel 0, every second row and column."""
+    if not (
+        np.array_equal(image[..., 0], image[..., 1])
+        and np.array_equal(image[..., 0], image[..., 2])
+    ):
+        raise ValueError("a grey stream (tactile deformation map) got unequal colour channels")
+    return image[::2, ::2, 0].reshape(-1, 1)
 
 
 def _hwc_uint8(image: np.ndarray) -> np.ndarray:
@@ -163,27 +267,34 @@ class SampledStatsVideoEncoder(StreamingVideoEncoder):
         if self._episode_active:
             self.cancel_episode()
         self._dropped_frames.clear()
-        for key in video_keys:
-            frames: queue.Queue = queue.Queue(maxsize=self.queue_maxsize)
-            results: queue.Queue = queue.Queue(maxsize=1)
+        grey = [k for k in video_keys if k.startswith(DEFORM_PREFIX)]
+        groups = [[k] for k in video_keys if k not in grey] + ([grey] if grey else [])
+        for keys in groups:
             stop = threading.Event()
-            path = Path(tempfile.mkdtemp(dir=temp_dir)) / f"{key.replace('/', '_')}_streaming.mp4"
-            thread = SampledStatsEncoderThread(
-                path,
-                self.fps,
-                self._rgb_encoder,
-                frames,
-                results,
-                stop,
-                self._encoder_threads,
-                self.stats_stride,
-            )
+            streams = []
+            for key in keys:
+                frames: queue.Queue = queue.Queue(maxsize=self.queue_maxsize)
+                results: queue.Queue = queue.Queue(maxsize=1)
+                path = (
+                    Path(tempfile.mkdtemp(dir=temp_dir)) / f"{key.replace('/', '_')}_streaming.mp4"
+                )
+                encoder = StreamEncoder(
+                    path,
+                    self.fps,
+                    self._rgb_encoder,
+                    self._encoder_threads,
+                    self.stats_stride,
+                    grey=key in grey,
+                )
+                streams.append((encoder, frames, results))
+                self._frame_queues[key] = frames
+                self._result_queues[key] = results
+                self._stop_events[key] = stop
+                self._video_paths[key] = path
+            thread = GroupEncoderThread(streams, stop, keys[0] if len(keys) == 1 else "tactile")
             thread.start()
-            self._frame_queues[key] = frames
-            self._result_queues[key] = results
-            self._threads[key] = thread  # type: ignore[assignment]
-            self._stop_events[key] = stop
-            self._video_paths[key] = path
+            for key in keys:
+                self._threads[key] = thread  # type: ignore[assignment]
         self._episode_active = True
 
 

@@ -42,6 +42,8 @@ BRANCH_SLICES: dict[Side, slice] = {"left": slice(0, 28), "right": slice(28, 56)
 FINGERTIPS: tuple[str, ...] = tuple(f"{s}_{f}" for s in SIDES for f in FINGERS)
 NUM_FINGERTIPS = 10
 FINGERTIP_SITES: tuple[str, ...] = tuple(f"{t}_fingertip" for t in FINGERTIPS)
+# Robot observation keys of the fingertip deformation maps (robot.tactile.images).
+DEFORM_KEYS: tuple[str, ...] = tuple(f"{t}.deform" for t in FINGERTIPS)
 
 # The robot's LeRobot feature keys, canonical order: joint positions [rad] (observation and
 # action), and per fingertip its tactile force [N] and contact point [m] in the world frame

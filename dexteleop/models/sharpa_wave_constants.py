@@ -165,3 +165,12 @@ assert tuple(j.name for j in HAND_JOINTS["left"]) == HAND_JOINT_NAMES
 def hand_joint_names(side: Side) -> tuple[str, ...]:
     """The 22 prefixed joint names of one hand, e.g. ``right_thumb_CMC_FE``."""
     return tuple(f"{side}_{n}" for n in HAND_JOINT_NAMES)
+
+
+# Fingertip tactile images as the vendor SDK (SharpaWaveSDK 4.6.5) delivers them per
+# channel: ``DEFORM`` a deformation map, ``RAW`` the sensor's camera image, both uint8.
+DEFORM_SHAPE: tuple[int, int] = (240, 240)
+RAW_SHAPE: tuple[int, int] = (240, 320)
+DEFORM_RANGE_MM = 3.0
+"""Indentation [mm] that a deformation level of 255 stands for in this project's maps (the
+vendor's ROS bridge clips its deformation images to 0-3 mm)."""

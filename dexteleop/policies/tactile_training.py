@@ -7,7 +7,9 @@ are used as they are, ``lerobot.scripts.lerobot_train.train``):
   (the dataset is seen through :class:`~dexteleop.policies.tactile_view.TactileTrainingView`,
   which exposes the fingertip forces and contact activations as
   ``observation.environment_state``; ``false`` trains the same policy without them),
-  ``--preset`` (training flags for a known scale, ``dexteleop.configs.train_presets``) and
+  ``--tactile_images`` (the fingertip deformation maps as one mosaic image,
+  ``observation.images.tactile``, :mod:`dexteleop.policies.tactile_images`), ``--preset``
+  (training flags for a known scale, ``dexteleop.configs.train_presets``) and
   ``--merged_dir``;
 - :func:`train_args`: the defaults (``--policy.type=diffusion``; ``--policy.device=cuda``
   where a GPU exists, else ``cpu``; ``--policy.push_to_hub=false`` unless
@@ -32,9 +34,11 @@ from lerobot.configs.train import TrainPipelineConfig
 
 import dexteleop.envs  # noqa: F401  (registers --env.type=dexteleop)
 from dexteleop.configs.train_presets import NORMALIZATION, train_preset
+from dexteleop.datasets.dataset_schema import DEFORM_IMAGE_KEYS
 from dexteleop.datasets.tactile_features import ENV_STATE, TACTILE_NAMES, TACTILE_SOURCES
 from dexteleop.errors import ConfigError
 from dexteleop.policies.dataset_merge import merge_datasets, parse_list_flag
+from dexteleop.policies.tactile_images import MOSAIC_GRID, TACTILE_IMAGE
 from dexteleop.policies.tactile_view import TactileTrainingView
 from dexteleop.policies.train_options import TrainOptions
 
@@ -116,11 +120,15 @@ def listed_datasets(cfg: DexTeleopTrainConfig) -> list[tuple[str, str | None]] |
 
 
 @contextmanager
-def tactile_training_datasets(tactile: bool) -> Iterator[None]:
-    """While active, LeRobot's training builds its datasets through the tactile view."""
+def tactile_training_datasets(
+    tactile: bool, tactile_images: bool = False
+) -> Iterator[list[TactileTrainingView]]:
+    """While active, LeRobot's training builds its datasets through the tactile view;
+    yields the list of the training views built."""
     from lerobot.scripts import lerobot_train
 
     original = lerobot_train.make_train_eval_datasets
+    built: list[TactileTrainingView] = []
 
     def make(cfg: Any) -> tuple[Any, Any]:
         if cfg.dataset.streaming:
@@ -129,28 +137,48 @@ def tactile_training_datasets(tactile: bool) -> Iterator[None]:
                 "got --dataset.streaming=true (use a local or downloaded dataset)"
             )
         train, evaluation = original(cfg)
-        view = TactileTrainingView(train, tactile)
+        view = TactileTrainingView(train, tactile, tactile_images)
+        built.append(view)
         logger.info(
-            "dexteleop training view: tactile=%s, policy inputs %s",
+            "dexteleop training view: tactile=%s, tactile_images=%s, policy inputs %s",
             tactile,
+            tactile_images,
             [k for k in view.meta.features if k.startswith("observation.")],
         )
-        return view, (TactileTrainingView(evaluation, tactile) if evaluation is not None else None)
+        if evaluation is None:
+            return view, None
+        return view, TactileTrainingView(evaluation, tactile, tactile_images)
 
     lerobot_train.make_train_eval_datasets = make
     try:
-        yield
+        yield built
     finally:
         lerobot_train.make_train_eval_datasets = original
 
 
-def write_training_info(output_dir: Path, tactile: bool, datasets: Any) -> list[Path]:
-    """Write :data:`TRAINING_INFO` into every checkpoint's ``pretrained_model`` folder."""
+def write_training_info(
+    output_dir: Path,
+    tactile: bool,
+    datasets: Any,
+    tactile_image_size: tuple[int, int] | None = None,
+) -> list[Path]:
+    """Write :data:`TRAINING_INFO` into every checkpoint's ``pretrained_model`` folder;
+    ``tactile_image_size`` (height, width) [px] of the tactile mosaic, None without it."""
     info = {
         "tactile": tactile,
         "environment_state": (
             {"key": ENV_STATE, "sources": list(TACTILE_SOURCES), "names": list(TACTILE_NAMES)}
             if tactile
+            else None
+        ),
+        "tactile_images": (
+            {
+                "key": TACTILE_IMAGE,
+                "sources": list(DEFORM_IMAGE_KEYS),
+                "grid": list(MOSAIC_GRID),  # rows (left, right hand) x columns (thumb..pinky)
+                "size": list(tactile_image_size),
+            }
+            if tactile_image_size is not None
             else None
         ),
         "datasets": datasets,
@@ -180,9 +208,10 @@ def train(cfg: DexTeleopTrainConfig) -> Path:
     # lerobot_train.train is wrapped by LeRobot's CLI parser, which parses sys.argv again
     # unless it is given a TrainPipelineConfig exactly (not a subclass): call it unwrapped.
     run = getattr(lerobot_train.train, "__wrapped__", lerobot_train.train)
-    with tactile_training_datasets(cfg.tactile):
+    with tactile_training_datasets(cfg.tactile, cfg.tactile_images) as views:
         run(cfg)
     out = Path(cfg.output_dir)
-    for path in write_training_info(out, cfg.tactile, datasets):
+    size = views[0].meta.tactile_image_size if views else None
+    for path in write_training_info(out, cfg.tactile, datasets, size):
         logger.info("wrote %s", path)
     return out

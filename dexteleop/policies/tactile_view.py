@@ -3,12 +3,16 @@
 LeRobot's diffusion policy conditions on ``observation.state``,
 ``observation.environment_state`` and the cameras only; every other ``observation.*`` key
 is ignored. :class:`TactileTrainingView` wraps a ``LeRobotDataset`` (in memory, nothing is
-written) and exposes, besides the joints and cameras, one derived key,
-``observation.environment_state`` (:mod:`dexteleop.datasets.tactile_features`).
+written) and exposes, besides the joints and cameras, up to two derived keys:
+
+- ``observation.environment_state`` (``tactile``): forces and contact activations
+  (:mod:`dexteleop.datasets.tactile_features`);
+- ``observation.images.tactile`` (``tactile_images``): the ten fingertip deformation maps
+  as one mosaic image (:mod:`dexteleop.policies.tactile_images`).
 
 The raw ``observation.tactile.*`` keys are removed from the view, so the policy's
-``input_features`` are exactly what it conditions on. With ``tactile=False`` the view
-drops the tactile data altogether: the same policy, without tactile input.
+``input_features`` are exactly what it conditions on. With both off the view drops the
+tactile data altogether: the same policy, without tactile input.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ from typing import Any
 
 import torch
 
-from dexteleop.datasets.dataset_schema import FORCE
+from dexteleop.datasets.dataset_schema import DEFORM_IMAGE_KEYS, DEFORM_PREFIX, FORCE, IMAGE_PREFIX
 from dexteleop.datasets.tactile_features import (
     ENV_STATE,
     TACTILE_DIM,
@@ -28,14 +32,27 @@ from dexteleop.datasets.tactile_features import (
     tactile_stats,
 )
 from dexteleop.errors import ConfigError
+from dexteleop.policies.tactile_images import (
+    MOSAIC_SIZE,
+    TACTILE_IMAGE,
+    tactile_image_stats,
+    tactile_mosaic,
+)
 
 
 class TactileMetadata:
     """A ``LeRobotDatasetMetadata`` seen through the training view: the same object except
     for ``features`` and ``stats`` (tactile keys replaced by ``observation.environment_state``
-    or removed). Everything else is read from the wrapped metadata."""
+    and ``observation.images.tactile``, or removed). Everything else is read from the
+    wrapped metadata.
 
-    def __init__(self, meta: Any, tactile: bool) -> None:
+    Attributes:
+        tactile_image_size: (height, width) [px] of ``observation.images.tactile``: the
+            first camera's, else :data:`~dexteleop.policies.tactile_images.MOSAIC_SIZE`;
+            None without ``tactile_images``.
+    """
+
+    def __init__(self, meta: Any, tactile: bool, tactile_images: bool = False) -> None:
         features = {k: v for k, v in meta.features.items() if not k.startswith(TACTILE_PREFIX)}
         stats = {k: v for k, v in (meta.stats or {}).items() if not k.startswith(TACTILE_PREFIX)}
         if tactile:
@@ -51,10 +68,26 @@ class TactileMetadata:
                 "names": list(TACTILE_NAMES),
             }
             stats[ENV_STATE] = tactile_stats(meta.stats)
+        self.tactile_image_size: tuple[int, int] | None = None
+        if tactile_images:
+            self.tactile_image_size = _mosaic_size(meta)
+            h, w = self.tactile_image_size
+            features[TACTILE_IMAGE] = {
+                "dtype": "video",
+                "shape": (h, w, 3),
+                "names": ["height", "width", "channels"],
+            }
+            stats[TACTILE_IMAGE] = tactile_image_stats(meta.stats or {})
         self._meta = meta
         self.features = features
         self.stats = stats
         self.tactile = tactile
+        self.tactile_images = tactile_images
+
+    @property
+    def camera_keys(self) -> list[str]:
+        """The view's image keys: LeRobot's training loop scales these from uint8 to [0, 1]."""
+        return [k for k, ft in self.features.items() if ft["dtype"] in ("video", "image")]
 
     def __getattr__(self, name: str) -> Any:
         if name.startswith("__") or name == "_meta":
@@ -68,19 +101,50 @@ class TactileMetadata:
         return new
 
 
+def _mosaic_size(meta: Any) -> tuple[int, int]:
+    """Size of the mosaic: the first camera's (diffusion needs one image shape), else the
+    full-resolution grid. Raises when the dataset has no deformation maps."""
+    missing = [k for k in DEFORM_IMAGE_KEYS if k not in meta.features]
+    if missing:
+        tactile = sorted(k for k in meta.features if k.startswith(TACTILE_PREFIX))
+        raise ConfigError(
+            f"--tactile_images=true needs the fingertip deformation maps {DEFORM_PREFIX}<tip>, "
+            f"but dataset {meta.repo_id!r} lacks {len(missing)} of the {len(DEFORM_IMAGE_KEYS)} "
+            f"(its tactile keys: {tactile}); record with --robot.tactile.images=true or "
+            "train with --tactile_images=false"
+        )
+    if TACTILE_IMAGE in meta.features:
+        raise ConfigError(
+            f"dataset {meta.repo_id!r} has a camera named 'tactile' ({TACTILE_IMAGE}), the key "
+            "of the tactile mosaic; rename the camera or train with --tactile_images=false"
+        )
+    for key, ft in meta.features.items():
+        if key.startswith(IMAGE_PREFIX) and ft["dtype"] in ("video", "image"):
+            shape, names = tuple(ft["shape"]), ft.get("names") or []
+            # (H, W, C) as recorded, or (C, H, W) when names do not end in channels.
+            if len(names) == 3 and names[0] in ("channel", "channels"):
+                return int(shape[1]), int(shape[2])
+            return int(shape[0]), int(shape[1])
+    return MOSAIC_SIZE
+
+
 class TactileTrainingView(torch.utils.data.Dataset):
     """A ``LeRobotDataset`` (or any dataset with the same API) with the tactile training keys.
 
     Args:
         dataset: the wrapped dataset; its items must hold the tactile source keys (with the
             policy's observation history, e.g. ``(n_obs_steps, 30)``) when ``tactile``.
-        tactile: expose ``observation.environment_state``; ``False`` removes tactile input.
+        tactile: expose ``observation.environment_state``.
+        tactile_images: expose the deformation maps as ``observation.images.tactile``
+            (items: ``(n_obs_steps, 3, H, W)``, of the decoded maps' dtype: float in
+            [0, 1], or uint8 as LeRobot's training decodes them).
     """
 
-    def __init__(self, dataset: Any, tactile: bool = True) -> None:
+    def __init__(self, dataset: Any, tactile: bool = True, tactile_images: bool = False) -> None:
         self.dataset = dataset
         self.tactile = tactile
-        self.meta = TactileMetadata(dataset.meta, tactile)
+        self.tactile_images = tactile_images
+        self.meta = TactileMetadata(dataset.meta, tactile, tactile_images)
 
     def __len__(self) -> int:
         return len(self.dataset)
@@ -93,13 +157,23 @@ class TactileTrainingView(torch.utils.data.Dataset):
             pad = item.get(f"{FORCE}_is_pad")
             if pad is not None:
                 out[f"{ENV_STATE}_is_pad"] = pad
+        if self.tactile_images:
+            maps = [item[k] for k in DEFORM_IMAGE_KEYS]
+            out[TACTILE_IMAGE] = tactile_mosaic(maps, self.meta.tactile_image_size)
+            # The ten maps are recorded together: they share one padding mask.
+            pad = item.get(f"{DEFORM_IMAGE_KEYS[0]}_is_pad")
+            if pad is not None:
+                out[f"{TACTILE_IMAGE}_is_pad"] = pad
         return out
 
     def __getattr__(self, name: str) -> Any:
         # Sampler and logging read episodes, num_frames, absolute_to_relative_idx, ... as is.
-        if name.startswith("__") or name in ("dataset", "meta", "tactile"):
+        if name.startswith("__") or name in ("dataset", "meta", "tactile", "tactile_images"):
             raise AttributeError(name)
         return getattr(self.dataset, name)
 
     def __repr__(self) -> str:
-        return f"TactileTrainingView(tactile={self.tactile}, dataset={self.dataset!r})"
+        return (
+            f"TactileTrainingView(tactile={self.tactile}, tactile_images={self.tactile_images}, "
+            f"dataset={self.dataset!r})"
+        )

@@ -17,6 +17,11 @@ class TrainOptions:
 
     Attributes:
         tactile: train with the tactile state as ``observation.environment_state``.
+        tactile_images: also train on the ten fingertip deformation maps, as one mosaic
+            image ``observation.images.tactile`` (2 rows: left, right hand; 5 columns:
+            thumb..pinky) at the cameras' size, or 480x1200 px without cameras; the dataset
+            needs ``observation.tactile.deform.*`` (recorded with
+            ``--robot.tactile.images=true``).
         preset: training flags for a known scale (``dexteleop.configs.train_presets``);
             applied by :func:`~dexteleop.policies.tactile_training.train_args` before
             parsing, command-line flags win.
@@ -24,6 +29,7 @@ class TrainOptions:
     """
 
     tactile: bool = True
+    tactile_images: bool = False
     preset: str | None = None
     merged_dir: Path = Path("outputs/datasets")
 

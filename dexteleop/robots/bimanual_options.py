@@ -39,11 +39,16 @@ class TactileSensorConfig:
         noise_std: standard deviation of additive Gaussian noise per force axis [N] (0 = off).
         saturation: magnitude at which the measured force saturates [N] (0 = off).
         seed: noise seed, so that a run is reproducible.
+        images: add each fingertip's deformation map to the observation (``<tip>.deform``,
+            240 x 240 x 3 uint8, the grey level in all three channels): the Sharpa SDK's
+            ``DEFORM`` frames on hardware, synthetic maps from the pad contacts in
+            simulation (``dexteleop.sim.deformation_map``).
     """
 
     noise_std: float = 0.0
     saturation: float = 0.0
     seed: int = 0
+    images: bool = False
 
 
 def _default_cameras() -> dict[str, SimCameraConfig]:

@@ -4,8 +4,9 @@ Features (flat dotted keys, as LeRobot robots use):
 
 - observation: ``<joint>.pos`` [rad] for the 56 joints; per fingertip ``<tip>.force_{x,y,z}``
   (contact force on the fingertip, world frame, N) and ``<tip>.contact_{x,y,z}`` (contact
-  point, world frame, m; the pad centre when not in contact); one ``(H, W, 3)`` image per
-  configured camera.
+  point, world frame, m; the pad centre when not in contact); with ``tactile.images``, per
+  fingertip ``<tip>.deform`` (240, 240, 3) uint8 deformation map; one ``(H, W, 3)`` image
+  per configured camera.
 - action: ``<joint>.pos`` targets [rad]. ``send_action`` enforces joint limits and a
   per-tick slew limit, then the safety checks (wrist workspace, arm-arm distance,
   fingertip-force hold), and returns what was actually sent.
@@ -33,6 +34,7 @@ from dexteleop.errors import ActionError, HardwareError
 from dexteleop.models.bimanual_constants import (
     ARM_SLICES,
     CONTACT_KEYS,
+    DEFORM_KEYS,
     FINGERTIPS,
     FORCE_KEYS,
     HAND_SLICES,
@@ -41,7 +43,7 @@ from dexteleop.models.bimanual_constants import (
     NUM_FINGERTIPS,
     NUM_JOINTS,
 )
-from dexteleop.models.sharpa_wave_constants import HAND_JOINTS, SIDES
+from dexteleop.models.sharpa_wave_constants import DEFORM_SHAPE, HAND_JOINTS, SIDES
 from dexteleop.models.ur7e_constants import JOINT_VELOCITY
 from dexteleop.realtime_priority import HELPER_NICE
 from dexteleop.robots.action_limiter import ActionLimiter
@@ -122,6 +124,8 @@ class DexTeleopBimanual(Robot):
             )
             features.update(dict.fromkeys(force_keys, float))
             features.update(dict.fromkeys(contact_keys, float))
+        if self.config.tactile.images:
+            features.update(dict.fromkeys(DEFORM_KEYS, (*DEFORM_SHAPE, 3)))
         for name, cam in self.config.cameras.items():
             features[name] = (cam.height, cam.width, 3)
         return features
@@ -318,6 +322,12 @@ class DexTeleopBimanual(Robot):
         for i in range(len(FINGERTIPS)):
             obs.update(zip(FORCE_KEYS[3 * i : 3 * i + 3], forces[i].tolist(), strict=True))
             obs.update(zip(CONTACT_KEYS[3 * i : 3 * i + 3], points[i].tolist(), strict=True))
+        if self.config.tactile.images:
+            maps = self.backend.deformation_maps()
+            for key, m in zip(DEFORM_KEYS, maps, strict=True):
+                # Grey level in three channels, what LeRobot's video encoding takes, as a
+                # read-only view: the copy (if any) happens off the control thread.
+                obs[key] = np.broadcast_to(m[:, :, None], (*DEFORM_SHAPE, 3))
         return obs
 
     @property

@@ -36,6 +36,8 @@ def test_defaults_diffusion_device_and_no_push() -> None:
     )
     cfg = _parse(["--dataset.repo_id=local/x"])
     assert cfg.tactile is True and cfg.preset is None and listed_datasets(cfg) is None
+    assert cfg.tactile_images is False
+    assert _parse(["--dataset.repo_id=local/x", "--tactile_images=true"]).tactile_images is True
     assert cfg.policy.type == "diffusion" and cfg.policy.device == "cpu"
 
 

@@ -20,7 +20,7 @@ from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig, SimCame
 from dexteleop.robots.dexteleop_bimanual import _ask_terminal
 from dexteleop.robots.drivers.backend_factory import make_real_backend
 from dexteleop.robots.drivers.fake_rtde import FakeURController, fake_interfaces
-from dexteleop.robots.drivers.fake_sharpa import FakeSharpaHands
+from dexteleop.robots.drivers.fake_sharpa import FakeSharpaSdk
 from dexteleop.robots.drivers.real_backend_config import RealBackendConfig
 from dexteleop.robots.drivers.ur_rtde_arm_driver import URRtdeArmConfig
 
@@ -49,13 +49,13 @@ class Lab:
         self.arms = {
             s: FakeURController(q=np.asarray(ARM_HOME[s]) + 0.03) for s in ("left", "right")
         }
-        self.hands = FakeSharpaHands()
+        self.hands = FakeSharpaSdk()
         self.questions: list[str] = []
         self.config = _real_config(dry_run=dry_run, move_home=move_home)
         factory = partial(
             make_real_backend,
             arm_interfaces=fake_interfaces({HOSTS[s]: r for s, r in self.arms.items()}),
-            open_hand=self.hands,
+            sharpa_sdk=self.hands,
             make_cameras=lambda cfgs: {k: FakeCamera(c) for k, c in cfgs.items()},
         )
 
@@ -132,9 +132,10 @@ def test_connect_refuses_a_protectively_stopped_arm_and_closes_everything() -> N
     with pytest.raises(HardwareError, match="right_arm: protective_stop"):
         lab.robot.connect()
     assert not lab.robot.is_connected
+    assert not lab.hands.SharpaWaveManager.connected  # every hand released
     for s in ("left", "right"):
         assert "control.disconnect" in lab.arms[s].names()
-        assert not lab.hands.hands[s].opened
+        assert not lab.hands.hand(s).started
 
 
 def test_actions_reach_arms_and_hands_and_disconnect_stops_the_arms() -> None:
@@ -149,7 +150,7 @@ def test_actions_reach_arms_and_hands_and_disconnect_stops_the_arms() -> None:
             sent = robot.send_action(dict(zip(JOINT_KEYS, target.tolist(), strict=True)))
             time.sleep(1 / 30)
         np.testing.assert_allclose(list(sent.values()), target)
-        hand_cmds = [c for c in lab.hands.hands["left"].calls if c[0] == "set_joint_positions"]
+        hand_cmds = [c for c in lab.hands.hand("left").calls if c[0] == "set_joint_position"]
         assert len(hand_cmds) == 5
         assert hand_cmds[-1][1][0][0] == pytest.approx(target[HAND_SLICES["left"].start])
         assert lab.arms["right"].count("servoJ") > 0
@@ -167,7 +168,7 @@ def test_protective_stop_pauses_commands_and_is_logged_then_clears() -> None:
         robot.send_action(hold)
         lab.arms["left"].protective_stop()
         assert "left_arm: protective_stop" in robot.hardware_fault()
-        hands_before = len(lab.hands.hands["left"].calls)
+        hands_before = len(lab.hands.hand("left").calls)
         # The arm braked 4 mrad short of the last target: while stopped, the action reported
         # sent is the held command (nothing new goes out), not the braked arm's position.
         lab.arms["left"].q[0] -= 0.004
@@ -175,7 +176,7 @@ def test_protective_stop_pauses_commands_and_is_logged_then_clears() -> None:
         moved[JOINT_KEYS[0]] += 0.01
         sent = robot.send_action(moved)
         assert sent[JOINT_KEYS[0]] == hold[JOINT_KEYS[0]]
-        assert len(lab.hands.hands["left"].calls) == hands_before  # nothing commanded
+        assert len(lab.hands.hand("left").calls) == hands_before  # nothing commanded
         lab.arms["left"].clear_stop()
         assert robot.hardware_fault() is None
         sent = robot.send_action(moved)
@@ -204,7 +205,7 @@ def test_dry_run_reads_the_hardware_and_logs_commands_without_sending() -> None:
     for s in ("left", "right"):
         assert lab.arms[s].args("open") == [(HOSTS[s], True)]  # receive interface only
         assert not {"servoJ", "servoStop", "stopJ"} & set(lab.arms[s].names())
-        assert not [c for c in lab.hands.hands[s].calls if c[0] == "set_joint_positions"]
+        assert not [c for c in lab.hands.hand(s).calls if c[0] == "set_joint_position"]
 
 
 def test_real_config_requires_hosts_and_matching_cameras() -> None:

@@ -163,7 +163,7 @@ def _record(
             dataset_info={"force_window": list(window), "task": task},
         )
         if cfg.display_data or cfg.rrd_path is not None:
-            rec, viewer = _open_viewer(cfg, list(schema.cameras), window)
+            rec, viewer = _open_viewer(cfg, list(schema.cameras), window, schema.tactile_images)
         if cfg.keyboard:
             listener = start_keyboard(control)
         loop = RecordLoop(
@@ -206,7 +206,10 @@ def _quiet_libraries() -> None:
 
 
 def _open_viewer(
-    cfg: DexTeleopRecordConfig, cams: list[str], window: tuple[float, float]
+    cfg: DexTeleopRecordConfig,
+    cams: list[str],
+    window: tuple[float, float],
+    tactile_images: bool = False,
 ) -> tuple[Any, Any]:
     """The Rerun recording (file and/or live viewer) and the view that logs every tick."""
     # Rerun is imported only by a session that views or writes an .rrd.
@@ -218,7 +221,7 @@ def _open_viewer(
         rrd_path=cfg.rrd_path,
         mode=mode,
         url=cfg.display_url,
-        blueprint=make_blueprint(cams),
+        blueprint=make_blueprint(cams, tactile_images),
     )
     if url:
         print(f"Rerun: connect a viewer with `rerun --connect {url}`", flush=True)

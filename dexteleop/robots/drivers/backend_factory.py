@@ -10,19 +10,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dexteleop.errors import ModelError
 from dexteleop.models.bimanual_constants import TACTILE_PAD_SITES
 from dexteleop.models.bimanual_scene import build_bimanual_spec
 from dexteleop.models.robot_kinematics import RobotKinematics
 from dexteleop.models.sharpa_wave_constants import SIDES
-from dexteleop.models.vendor_assets import find_assets_dir
 from dexteleop.robots.drivers.driver_backend import DriverBackend
 from dexteleop.robots.drivers.dry_run import DryRunArmDriver, DryRunHandDriver, HardwareCommandLog
 from dexteleop.robots.drivers.sharpa_hand_driver import (
     SharpaHandDriver,
-    elastomer_frames_from_urdf,
+    elastomer_in_distal,
     elastomer_to_pad,
-    open_sdk_hand,
     pad_frames_in_distal,
 )
 from dexteleop.robots.drivers.sim_drivers import (
@@ -82,14 +79,15 @@ def make_real_backend(
     config: Any,
     *,
     arm_interfaces: Callable[..., Any] = default_rtde_interfaces,
-    open_hand: Callable[..., Any] = open_sdk_hand,
+    sharpa_sdk: Any | None = None,
     make_cameras: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
 ) -> tuple[DriverBackend, Any]:
     """UR RTDE arms, Sharpa hands and LeRobot cameras for a ``DexTeleopBimanualConfig``.
 
     Returns the backend and the compiled MuJoCo model of the robot (home pose, and the
     collision geometry of the safety checks). ``arm_interfaces``,
-    ``open_hand`` and ``make_cameras`` replace the hardware boundary (tests).
+    ``sharpa_sdk`` (the vendor's ``sharpa`` module, loaded at connect when None) and
+    ``make_cameras`` replace the hardware boundary (tests).
     """
     real = config.real
     model = build_bimanual_spec().compile()
@@ -97,7 +95,7 @@ def make_real_backend(
     period = 1.0 / config.fps
     dry = config.dry_run
     log = HardwareCommandLog() if dry else None
-    el_frames = vendor_elastomer_frames(config.assets_dir)
+    el_frames = elastomer_in_distal()
     arms: dict[Any, Any] = {}
     hands: dict[Any, Any] = {}
     for s in SIDES:
@@ -108,11 +106,9 @@ def make_real_backend(
             interfaces=arm_interfaces,
             read_only=dry,
         )
-        pad_tf = elastomer_to_pad(
-            pad_frames_in_distal(model, s), el_frames[s] if el_frames is not None else None
-        )
+        pad_tf = elastomer_to_pad(pad_frames_in_distal(model, s), el_frames)
         hand = SharpaHandDriver(
-            f"{s}_hand", s, getattr(real, f"{s}_hand"), pad_tf, open_hand=open_hand, read_only=dry
+            f"{s}_hand", s, getattr(real, f"{s}_hand"), pad_tf, sdk=sharpa_sdk, read_only=dry
         )
         arms[s] = DryRunArmDriver(arm, log) if log is not None else arm
         hands[s] = DryRunHandDriver(hand, log) if log is not None else hand
@@ -144,19 +140,3 @@ def make_real_backend(
         kind="real",
     )
     return backend, model
-
-
-def vendor_elastomer_frames(assets_dir: Any) -> dict[Any, Any] | None:
-    """Elastomer frames of both hands from the vendor URDFs, or None (logged) without them."""
-    try:
-        root = find_assets_dir(assets_dir) / "sharpa_wave"
-    except ModelError:
-        logger.warning(
-            "no vendor Sharpa files (robot.assets_dir / DEXTELEOP_ASSETS_DIR): tactile "
-            "elastomer frames are taken to be the distal-phalanx frames"
-        )
-        return None
-    return {
-        s: elastomer_frames_from_urdf(root / f"{s}_sharpa_wave" / f"{s}_sharpa_wave.urdf", s)
-        for s in SIDES
-    }

@@ -145,6 +145,10 @@ class DriverBackend:
         points = np.einsum("nij,nj->ni", R, p_pad) + x
         return forces, points, contact
 
+    def deformation_maps(self) -> NDArray[np.uint8]:
+        """Fingertip deformation maps (10, 240, 240) uint8 in ``FINGERTIPS`` order."""
+        return np.concatenate([self.hands[s].deformation_maps() for s in SIDES])
+
     def render(self, camera: str) -> NDArray[np.uint8]:
         return self.cameras[camera]()
 

@@ -93,3 +93,6 @@ class DryRunHandDriver(_DryRunDriver):
 
     def tactile(self) -> HandTactile:
         return self.inner.tactile()
+
+    def deformation_maps(self) -> NDArray[np.uint8]:
+        return self.inner.deformation_maps()

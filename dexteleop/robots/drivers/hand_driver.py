@@ -73,6 +73,11 @@ class HandDriver(Protocol):
         """The device answers."""
         ...
 
+    def deformation_maps(self) -> NDArray[np.uint8]:
+        """The latest fingertip deformation maps (5, 240, 240) uint8, thumb..pinky
+        (``DEFORM_SHAPE``; level 255 = ``DEFORM_RANGE_MM``); blank where none arrived."""
+        ...
+
 
 def as_hand_target(q: ArrayLike) -> NDArray[np.float64]:
     """Check and convert a 22-joint target; raises ``ValueError`` naming what was received."""

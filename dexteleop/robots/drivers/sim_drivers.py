@@ -7,6 +7,8 @@ the simulated robot runs through exactly the code path of the real one.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -15,6 +17,7 @@ from dexteleop.models.sharpa_wave_constants import SIDES, Side
 from dexteleop.robots.drivers.arm_driver import ArmStatus, as_arm_target
 from dexteleop.robots.drivers.hand_driver import HandTactile, as_hand_target
 from dexteleop.sim.bimanual_sim import BimanualSim
+from dexteleop.sim.deformation_map import DeformationMapModel
 
 
 class SimCommands:
@@ -76,6 +79,8 @@ class SimHandDriver:
         self._tips = slice(5 * k, 5 * k + 5)
         self._pad_ids = np.array([sim.model.site(s).id for s in TACTILE_PAD_SITES[self._tips]])
         self._connected = False
+        self._last = HandTactile.none()
+        self._maps: DeformationMapModel | None = None
 
     def connect(self) -> None:
         self._connected = True
@@ -99,7 +104,26 @@ class SimHandDriver:
         x = self.sim.data.site_xpos[self._pad_ids]
         f_pad = np.einsum("nji,nj->ni", R, forces)
         p_pad = np.einsum("nji,nj->ni", R, points - x)
-        return HandTactile(f_pad, p_pad, found)
+        self._last = HandTactile(f_pad, p_pad, found)
+        return self._last
+
+    def deformation_maps(self) -> NDArray[np.uint8]:
+        """**Synthetic** deformation maps (5, 240, 240) of the last :meth:`tactile` sample
+        (:mod:`dexteleop.sim.deformation_map`; the simulator has no sensor skin)."""
+        if self._maps is None:
+            self._maps = pad_deformation_model(self.sim.model, self._pad_ids)
+        t = self._last
+        return self._maps.render(t.force, t.point, t.contact)
+
+
+def pad_deformation_model(model: Any, pad_ids: NDArray[np.int_]) -> DeformationMapModel:
+    """The synthetic map model of five pads: axis from the distal body to the pad centre
+    (the pad capsule's axis), column 120 on the distal body's x axis made perpendicular."""
+    pos = np.asarray(model.site_pos[pad_ids], dtype=float)
+    axes = pos / np.linalg.norm(pos, axis=1, keepdims=True)
+    ref = np.tile([1.0, 0.0, 0.0], (len(pad_ids), 1))
+    ref[np.abs(axes[:, 0]) > 0.9] = (0.0, 1.0, 0.0)
+    return DeformationMapModel(axes, ref)
 
 
 def sim_pad_poses(sim: BimanualSim) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -18,7 +18,7 @@ from dexteleop.models.bimanual_scene import ARM_HOME
 from dexteleop.robots import DexTeleopBimanual, DexTeleopBimanualConfig
 from dexteleop.robots.drivers.backend_factory import make_real_backend
 from dexteleop.robots.drivers.fake_rtde import FakeURController, fake_interfaces
-from dexteleop.robots.drivers.fake_sharpa import FakeSharpaHands
+from dexteleop.robots.drivers.fake_sharpa import FakeSharpaSdk
 from dexteleop.robots.drivers.real_backend_config import RealBackendConfig
 from dexteleop.robots.drivers.ur_rtde_arm_driver import URRtdeArmConfig
 from dexteleop.tracking.mcap import McapStreamReader
@@ -41,7 +41,7 @@ def _robot(dry_run: bool) -> tuple[DexTeleopBimanual, dict[str, FakeURController
     factory = partial(
         make_real_backend,
         arm_interfaces=fake_interfaces({HOSTS[s]: r for s, r in arms.items()}),
-        open_hand=FakeSharpaHands(),
+        sharpa_sdk=FakeSharpaSdk(),
         make_cameras=lambda cfgs: {},
     )
     return DexTeleopBimanual(cfg, real_backend=factory), arms

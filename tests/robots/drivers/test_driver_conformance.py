@@ -1,9 +1,9 @@
 """One conformance suite for every ArmDriver and HandDriver: sim, fakes, and hardware.
 
 Hardware runs only when asked for: ``DEXTELEOP_REAL_ARM_HOST=<ip>`` adds the UR arm at
-that address, ``DEXTELEOP_REAL_HAND_DEVICE=<device>`` (and ``DEXTELEOP_REAL_HAND_SIDE``,
-default right) the Sharpa hand. On hardware the suite moves each joint by at most 0.02 rad
-from where it stands; clear the workspace first.
+that address, ``DEXTELEOP_REAL_HAND_SERIAL=<serial>`` (and ``DEXTELEOP_REAL_HAND_SIDE``,
+default right; the SDK from ``SHARPA_WAVE_SDK_DIR``) the Sharpa hand. On hardware the
+suite moves each joint by at most 0.02 rad from where it stands; clear the workspace first.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import pytest
 from dexteleop.models.bimanual_scene import build_bimanual_spec
 from dexteleop.robots.drivers.arm_driver import ArmDriver, ArmStatus
 from dexteleop.robots.drivers.fake_rtde import FakeURController, fake_interfaces
-from dexteleop.robots.drivers.fake_sharpa import FakeSharpaHands
+from dexteleop.robots.drivers.fake_sharpa import FakeSharpaSdk
 from dexteleop.robots.drivers.hand_driver import HandDriver, HandTactile
 from dexteleop.robots.drivers.sharpa_hand_driver import SharpaHandConfig, SharpaHandDriver
 from dexteleop.robots.drivers.sim_drivers import SimArmDriver, SimCommands, SimHandDriver
@@ -27,7 +27,7 @@ from dexteleop.robots.drivers.ur_rtde_arm_driver import URRtdeArmConfig, URRtdeA
 from dexteleop.sim.bimanual_sim import BimanualSim
 
 ARM_HOST = os.environ.get("DEXTELEOP_REAL_ARM_HOST")
-HAND_DEVICE = os.environ.get("DEXTELEOP_REAL_HAND_DEVICE")
+HAND_SERIAL = os.environ.get("DEXTELEOP_REAL_HAND_SERIAL")
 HAND_SIDE = os.environ.get("DEXTELEOP_REAL_HAND_SIDE", "right")
 IDENTITY_PADS = (np.tile(np.eye(3), (5, 1, 1)), np.zeros((5, 3)))
 
@@ -78,13 +78,13 @@ def _hand_rig(name: str) -> Rig:
         d = SharpaHandDriver(
             "hand",
             "right",
-            SharpaHandConfig(device="fake"),
+            SharpaHandConfig(),
             IDENTITY_PADS,
-            open_hand=FakeSharpaHands(),
+            sdk=FakeSharpaSdk(),
         )
     else:
         d = SharpaHandDriver(
-            "hand", HAND_SIDE, SharpaHandConfig(device=HAND_DEVICE or ""), IDENTITY_PADS
+            "hand", HAND_SIDE, SharpaHandConfig(serial=HAND_SERIAL or ""), IDENTITY_PADS
         )
 
     def pump() -> None:
@@ -94,7 +94,7 @@ def _hand_rig(name: str) -> Rig:
 
 
 ARM_KINDS = ["sim", "fake"] + (["real"] if ARM_HOST else [])
-HAND_KINDS = ["sim", "fake"] + (["real"] if HAND_DEVICE else [])
+HAND_KINDS = ["sim", "fake"] + (["real"] if HAND_SERIAL else [])
 
 
 @pytest.fixture(params=ARM_KINDS)
@@ -178,3 +178,10 @@ def test_hand_follows_a_small_target(hand: Rig) -> None:
 def test_hand_rejects_malformed_targets(hand: Rig) -> None:
     with pytest.raises(ValueError, match="22 finite angles"):
         hand.driver.send_joint_targets(np.zeros(21))
+
+
+def test_hand_gives_deformation_maps_blank_out_of_contact(hand: Rig) -> None:
+    t = hand.driver.tactile()
+    maps = hand.driver.deformation_maps()
+    assert maps.shape == (5, 240, 240) and maps.dtype == np.uint8
+    assert not maps[~t.contact].any()
