@@ -11,7 +11,8 @@ episodes of 30 s and longer, and hands each frame to PyAV as an array instead of
 PIL image (one copy less). The video itself is encoded from every frame, as before.
 
 Grey streams (the fingertip deformation maps ``observation.tactile.deform.*``: one level
-written into all three channels): statistics from channel 0 on every second row and
+written into all three channels) are encoded from their one grey plane, by one codec
+thread, the ten of them in one encoder thread; statistics from channel 0 on every second row and
 column (120 x 120 of a 240 x 240 map, as many pixels as LeRobot samples of a 640 x 480
 camera), repeated for the three channels. Their three channels are equal, so this is the
 per-channel statistics of the subsample; full 3-channel statistics of ten 240 x 240 maps
@@ -94,7 +95,12 @@ class StreamEncoder:
         image = _hwc_uint8(image)
         if self._container is None:
             self._open(image.shape[1], image.shape[0])
-        frame = av.VideoFrame.from_ndarray(image, format="rgb24")
+        if self.grey:
+            # One plane in: the conversion to the codec's YUV is then a copy of the luma
+            # plane, half the encoder's time for a 240 x 240 map (vs. from RGB).
+            frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(image[..., 0]), format="gray")
+        else:
+            frame = av.VideoFrame.from_ndarray(image, format="rgb24")
         frame.pts = self.frames
         frame.time_base = Fraction(1, self.fps)
         for packet in self._stream.encode(frame):
@@ -282,7 +288,8 @@ class SampledStatsVideoEncoder(StreamingVideoEncoder):
                     path,
                     self.fps,
                     self._rgb_encoder,
-                    self._encoder_threads,
+                    # x264's thread hand-offs cost more than they save on a 240 x 240 map.
+                    1 if key in grey else self._encoder_threads,
                     self.stats_stride,
                     grey=key in grey,
                 )
