@@ -13,32 +13,8 @@ ENV_CAMERAS = "{head: {width: 32, height: 24}}"
 REPO_ID = "local/policy_test"
 
 
-def write_tactile_dataset(root: Path, repo_id: str) -> Path:
-    """Two 8-frame episodes; only the left index tip presses (2..9 N), activation ramps."""
-    from dexteleop.datasets.dataset_schema import DatasetSchema
-    from dexteleop.datasets.episode_writer import EpisodeWriter
-    from dexteleop.datasets.teleop_step import TeleopStep
-    from dexteleop.models.bimanual_constants import CONTACT_KEYS, FORCE_KEYS, JOINT_KEYS
-
-    rng = np.random.default_rng(0)
-    with EpisodeWriter(repo_id, root, DatasetSchema({}), 30) as w:
-        for _ in range(2):
-            for i in range(8):
-                q = 0.1 * rng.normal(size=56)
-                obs = dict(zip(JOINT_KEYS, q.tolist(), strict=True))
-                force = np.zeros(30)
-                force[3:6] = [0.0, 0.0, 2.0 + i]
-                obs |= dict(zip(FORCE_KEYS, force.tolist(), strict=True))
-                obs |= dict.fromkeys(CONTACT_KEYS, 0.5)
-                activation = np.zeros(10)
-                activation[1] = i / 7
-                w.add_frame(obs, TeleopStep.passthrough(q, activation=activation), "press")
-            w.save_episode()
-    return root
-
-
 IMAGE_CAMERA = (24, 32)
-"""(height, width) [px] of the head camera of :func:`write_tactile_image_dataset`."""
+"""(height, width) [px] of the head camera of ``write_tactile_dataset(images=True)``."""
 
 
 def deform_map(value: float, centre: tuple[int, int] = (120, 120)) -> np.ndarray:
@@ -49,9 +25,11 @@ def deform_map(value: float, centre: tuple[int, int] = (120, 120)) -> np.ndarray
     return np.repeat(grey[..., None], 3, axis=-1)
 
 
-def write_tactile_image_dataset(root: Path, repo_id: str) -> Path:
-    """Two 8-frame episodes with the ten deformation maps and a 24x32 head camera; the
-    left index tip presses harder every frame (its map brightens), the others stay blank."""
+def write_tactile_dataset(root: Path, repo_id: str, images: bool = False) -> Path:
+    """Two 8-frame episodes; only the left index tip presses (2..9 N), activation ramps.
+
+    ``images``: also a 24x32 head camera and the ten deformation maps, the left index's
+    brightening every frame, the others blank."""
     from dexteleop.datasets.dataset_schema import DatasetSchema
     from dexteleop.datasets.episode_writer import EpisodeWriter
     from dexteleop.datasets.teleop_step import TeleopStep
@@ -64,8 +42,12 @@ def write_tactile_image_dataset(root: Path, repo_id: str) -> Path:
 
     rng = np.random.default_rng(0)
     blank = deform_map(0.0)
-    schema = DatasetSchema({"head": IMAGE_CAMERA}, tactile_images=True)
-    with EpisodeWriter(repo_id, root, schema, 30, "dexteleop_bimanual") as w:
+    if images:
+        schema = DatasetSchema({"head": IMAGE_CAMERA}, tactile_images=True)
+        robot_type: str | None = "dexteleop_bimanual"
+    else:
+        schema, robot_type = DatasetSchema({}), None
+    with EpisodeWriter(repo_id, root, schema, 30, robot_type) as w:
         for _ in range(2):
             for i in range(8):
                 q = 0.1 * rng.normal(size=56)
@@ -74,9 +56,10 @@ def write_tactile_image_dataset(root: Path, repo_id: str) -> Path:
                 force[3:6] = [0.0, 0.0, 2.0 + i]
                 obs |= dict(zip(FORCE_KEYS, force.tolist(), strict=True))
                 obs |= dict.fromkeys(CONTACT_KEYS, 0.5)
-                obs["head"] = np.full((*IMAGE_CAMERA, 3), 10 * i, dtype=np.uint8)
-                obs |= dict.fromkeys(DEFORM_KEYS, blank)
-                obs[DEFORM_KEYS[1]] = deform_map(0.1 + 0.1 * i)  # left index
+                if images:
+                    obs["head"] = np.full((*IMAGE_CAMERA, 3), 10 * i, dtype=np.uint8)
+                    obs |= dict.fromkeys(DEFORM_KEYS, blank)
+                    obs[DEFORM_KEYS[1]] = deform_map(0.1 + 0.1 * i)  # left index
                 activation = np.zeros(10)
                 activation[1] = i / 7
                 w.add_frame(obs, TeleopStep.passthrough(q, activation=activation), "press")

@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import torch
-from policy_test_data import IMAGE_CAMERA, write_tactile_dataset, write_tactile_image_dataset
+from policy_test_data import IMAGE_CAMERA, write_tactile_dataset
 
 from dexteleop.datasets.dataset_schema import DEFORM_IMAGE_KEYS
 from dexteleop.errors import ConfigError
@@ -27,7 +27,7 @@ REPO_ID = "local/tactile_images"
 
 @pytest.fixture(scope="module")
 def image_dataset_root(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return write_tactile_image_dataset(tmp_path_factory.mktemp("ti") / "ds", REPO_ID)
+    return write_tactile_dataset(tmp_path_factory.mktemp("ti") / "ds", REPO_ID, images=True)
 
 
 @pytest.fixture(scope="module")
