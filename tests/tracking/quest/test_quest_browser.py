@@ -133,6 +133,17 @@ def source(tmp_path):
     src.disconnect()
 
 
+def _emulated_page(browser, source, token: str | None = None):
+    """A page on the Quest server with Meta's WebXR emulator installed (``token``: the
+    source's own when None)."""
+    page = browser.new_page()
+    page.add_init_script(path=str(IWER_JS))
+    page.add_init_script(SETUP_JS)
+    token = source.token if token is None else token
+    page.goto(f"http://127.0.0.1:{source.server.http_port}/?token={token}")
+    return page
+
+
 def _wait(pred, timeout_s: float, what: str) -> None:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
@@ -144,10 +155,7 @@ def _wait(pred, timeout_s: float, what: str) -> None:
 
 @pytest.mark.slow
 def test_emulated_quest_streams_hands_matching_the_emulator(browser, source):
-    page = browser.new_page()
-    page.add_init_script(path=str(IWER_JS))
-    page.add_init_script(SETUP_JS)
-    page.goto(f"http://127.0.0.1:{source.server.http_port}/?token={source.token}")
+    page = _emulated_page(browser, source)
     page.wait_for_function("window.dexteleop && window.dexteleop.connected", timeout=20000)
     page.wait_for_function("!document.getElementById('enter').disabled", timeout=20000)
     page.click("#enter")
@@ -217,10 +225,7 @@ def test_wrong_token_is_refused(browser, source):
         ws_client.connect(url, open_timeout=5).close()
     assert e.value.response.status_code == 403
 
-    page = browser.new_page()
-    page.add_init_script(path=str(IWER_JS))
-    page.add_init_script(SETUP_JS)
-    page.goto(f"http://127.0.0.1:{source.server.http_port}/?token=wrong")
+    page = _emulated_page(browser, source, token="wrong")
     page.wait_for_function("window.dexteleop && window.dexteleop.refused", timeout=20000)
     assert source.server.num_clients == 0 and source.status().frames_accepted == 0
     assert source.server.refused >= 2
@@ -272,10 +277,7 @@ def test_the_page_says_why_enter_vr_is_unavailable_and_what_to_do(browser, sourc
 
 
 def test_under_the_emulator_the_page_enters_vr_and_shows_no_reason(browser, source):
-    page = browser.new_page()
-    page.add_init_script(path=str(IWER_JS))
-    page.add_init_script(SETUP_JS)
-    page.goto(f"http://127.0.0.1:{source.server.http_port}/?token={source.token}")
+    page = _emulated_page(browser, source)
     page.wait_for_function("!document.getElementById('enter').disabled", timeout=20000)
     assert not page.is_visible("#xr-help")
     assert page.evaluate("window.dexteleop.xrUnavailable") is None
