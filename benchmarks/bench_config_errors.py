@@ -15,9 +15,7 @@ Usage: ``python benchmarks/bench_config_errors.py [--repeats 7] [--no-write]``; 
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import platform
 import shutil
 import subprocess
 import sys
@@ -26,9 +24,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bench_report import machine, publish
 
 REPO = Path(__file__).resolve().parents[1]
-RESULTS = Path(__file__).resolve().parent / "results"
 GOAL_S = 2.0
 
 sys.path.insert(0, str(REPO / "tests" / "cli"))
@@ -105,17 +103,10 @@ def main() -> None:
         "cases": cases,
         "load_average_before": load_before,
         "load_average_after": load_after,
-        "machine": {
-            "python": platform.python_version(),
-            "cpus": os.cpu_count(),
-            "processor": platform.processor(),
-        },
+        "machine": machine(),
         "path": "console script start to exit, one bad flag each (tests/cli/bad_flags.py)",
     }
-    print(json.dumps(report, indent=2))
-    if not args.no_write:
-        RESULTS.mkdir(exist_ok=True)
-        (RESULTS / "config_errors.json").write_text(json.dumps(report, indent=2) + "\n")
+    publish(report, "config_errors.json", write=not args.no_write)
 
 
 if __name__ == "__main__":

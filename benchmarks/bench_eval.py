@@ -14,17 +14,15 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import os
-import platform
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from bench_report import machine, publish
 
-RESULTS = Path(__file__).resolve().parent / "results"
 BUDGET_S = 15 * 60
 
 
@@ -89,17 +87,10 @@ def main() -> None:
         / max(1, args.workers),
         "load_average_before": load_before,
         "load_average_after": load_after,
-        "machine": {
-            "python": platform.python_version(),
-            "cpus": os.cpu_count(),
-            "processor": platform.processor(),
-        },
+        "machine": machine(),
         "path": "dexteleop-eval as users run it: scripted recording, process pool, no cameras",
     }
-    print(json.dumps(report, indent=2))
-    if not args.no_write:
-        RESULTS.mkdir(exist_ok=True)
-        (RESULTS / "eval.json").write_text(json.dumps(report, indent=2) + "\n")
+    publish(report, "eval.json", write=not args.no_write)
 
 
 if __name__ == "__main__":
