@@ -341,10 +341,7 @@ class SharpaHandDriver:
     def is_connected(self) -> bool:
         if self.wave is None or not self.wave.is_hand_ready():
             return False
-        now = self._clock()
-        with self._lock:
-            latest = [self._latest.get(c) for c in self.channels]
-        return all(x is not None and now - x.ts <= self.config.max_tactile_age_s for x in latest)
+        return all(x is not None for x in self._frames())
 
     # ------------------------------------------------------------------ joints
     def send_joint_targets(self, q: ArrayLike) -> None:
@@ -423,14 +420,10 @@ class SharpaHandDriver:
                 continue  # stale: is_connected() reports the lost link, the robot pauses
             f_el[i] = x.force
             contact[i] = float(np.linalg.norm(x.force)) >= self.config.contact_force_n
-            if contact[i] and x.pixel is not None:
-                point = self._map_point(wave, channel, x.pixel)
-                if point is not None:
-                    p_el[i] = point
-                else:
-                    p_el[i] = self._pad_origin_in_elastomer(i)
-            elif contact[i]:
-                p_el[i] = self._pad_origin_in_elastomer(i)
+            if contact[i]:
+                point = None if x.pixel is None else self._map_point(wave, channel, x.pixel)
+                # No mapped point: the contact is put at the pad centre.
+                p_el[i] = point if point is not None else self._pad_origin_in_elastomer(i)
         force = np.einsum("fij,fj->fi", self._R, f_el)
         point = np.einsum("fij,fj->fi", self._R, p_el) + self._t
         # Same convention as the sim: no contact -> zero force, point at the pad centre.
