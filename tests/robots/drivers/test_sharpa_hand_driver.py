@@ -213,3 +213,19 @@ def test_a_missing_sdk_gives_the_install_steps(tmp_path) -> None:
         load_sdk(tmp_path / "no_sdk_here")
     with pytest.raises(HardwareError, match="SHARPA_WAVE_SDK_DIR"):
         load_sdk()
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("speed_coeff", 0.0, r"speed_coeff=0.0; expected \(0, 1\]"),
+        ("current_coeff", 1.5, r"current_coeff=1.5; expected \(0, 1\]"),
+        ("max_tactile_age_s", 0.0, r"max_tactile_age_s=0.0; expected > 0 s"),
+        ("contact_force_n", -1.0, r"contact_force_n=-1.0; expected >= 0 N"),
+    ],
+)
+def test_bad_hand_settings_are_refused_naming_the_value(field, value, message) -> None:
+    from dexteleop.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=message):
+        SharpaHandConfig(**{field: value})
