@@ -245,7 +245,12 @@ class DexTeleopQuest(Teleoperator):
         if self._feedback is not None:
             jac = self._jacobians.compute(q_meas, self._feedback.points_world)
             out = self.residual.compute(
-                q_tele, q_meas, self._feedback.forces_world, self._feedback.points_world, jac
+                q_tele,
+                q_meas,
+                self._feedback.forces_world,
+                self._feedback.points_world,
+                jac,
+                self._jacobians.fingertip_frames(q_meas),
             )
         else:
             zeros = np.zeros((NUM_FINGERTIPS, 3))

@@ -37,6 +37,29 @@ class ResidualConfig:
         activation_slope: logistic slope ``k`` of the activation weight [1/N]; the midpoint
             ``m`` is ``(f_release + f_contact) / 2``.
         f_min, f_max: safe force window per fingertip [N].
+        friction_cones: split each contact's force about the pad's surface normal and keep
+            it inside its friction cone (``friction_cones.py``): the window acts on the
+            normal force, along the pad normal, with a floor that holds the measured
+            tangential load (preset ``dexteleop_cones``). False (default): the paper's
+            window on ``||f_i||`` along the force; the cones lift more balls but drop more
+            in transport and lose the spoon (``docs/method.md``).
+        friction_prior: friction coefficient assumed before two contacts, and the highest
+            estimate; 1.0 is silicone skin on dry surfaces, high so that the floor starts
+            low.
+        friction_min: lowest friction estimate; 0.2 is below PTFE-like plastics on skin,
+            the most slippery objects a hand is asked to hold.
+        friction_estimate: estimate the friction from the cone ratios the grasp needs
+            (``FrictionEstimator``); False keeps ``friction_prior``.
+        grip_safety_margin: the grip's safety margin over the slip force, as a fraction of
+            the normal force, ``(f_n - f_n,slip) / f_n``; people keep 0.1-0.4 (Westling
+            and Johansson 1984), 0.25 is the middle.
+        f_hard: hard limit per fingertip [N]: the cone floor never asks more, and a contact
+            whose floor lifts it above ``f_max`` is opened only above ``f_hard``.
+        cone_pass_through: a contact at its cone limit gets the operator's own closing (the
+            force ``fhat`` the command alone would produce), up to ``f_hard``: while a
+            grasp slips the operator's closing intent passes through.
+        load_floor: the floor also covers an equal share of the estimated load carried by
+            friction alone (``dexteleop`` with ``balance_targets="load"``).
         stiffness_model: how the contact stiffness ``K_i`` of each fingertip is obtained, one
             of :data:`STIFFNESS_MODELS`: ``"servo"`` (default) from the position-servo gains
             and the contact Jacobian in series with the pad (``ContactStiffness``),
@@ -125,6 +148,14 @@ class ResidualConfig:
     activation_slope: float = 40.0
     f_min: float = 2.5
     f_max: float = 8.0
+    friction_cones: bool = False
+    friction_prior: float = 1.0
+    friction_min: float = 0.2
+    friction_estimate: bool = True
+    grip_safety_margin: float = 0.25
+    f_hard: float = 15.0
+    cone_pass_through: bool = True
+    load_floor: bool = True
     stiffness_model: str = "servo"
     stiffness: float = 800.0
     pad_stiffness: float = 2.5e4
@@ -212,6 +243,8 @@ class ResidualConfig:
             "nominal_weight_arm",
             "nominal_weight_hand",
             "proxsuite_eps_abs",
+            "friction_prior",
+            "friction_min",
         )
         for name in positive:
             value = getattr(self, name)
@@ -255,6 +288,19 @@ class ResidualConfig:
                 f"force window [{self.f_min}, {self.f_max}] N must satisfy "
                 f"f_contact ({self.f_contact} N) <= f_min < f_max"
             )
+        if not self.friction_min <= self.friction_prior:
+            raise ConfigError(
+                f"friction_min={self.friction_min} must not exceed "
+                f"friction_prior={self.friction_prior}"
+            )
+        if not (math.isfinite(self.grip_safety_margin) and 0.0 <= self.grip_safety_margin < 1.0):
+            raise ConfigError(
+                f"grip_safety_margin is {self.grip_safety_margin}; expected a fraction in [0, 1)"
+            )
+        if not (math.isfinite(self.f_hard) and self.f_hard >= self.f_max):
+            raise ConfigError(
+                f"f_hard is {self.f_hard} N; expected a finite limit >= f_max ({self.f_max} N)"
+            )
         if self.proxsuite_eps_abs > 1e-8:
             raise ConfigError(
                 f"proxsuite_eps_abs is {self.proxsuite_eps_abs}; expected <= 1e-8 "
@@ -277,7 +323,7 @@ NEVER_RELEASE_OPENING = 100.0
 # The paper's formulation literally (sec. 3.3, eq. 9-17): Delta q over the arm and hand
 # joints, one constant K_F (and K_tau), the whole force error corrected per tick
 # (alpha = 1), closing not limited, no release, an in-window residual held, l_B not
-# guarded. Its F*,
+# guarded, the window on ||f_i||. Its F*,
 # tau* are the "target load specifications": the load estimate (see ObjectLoadEstimator).
 PAPER = ResidualConfig(
     residual_joints="arm_hand",
@@ -287,6 +333,7 @@ PAPER = ResidualConfig(
     hold_margin=UNLIMITED_HOLD_MARGIN,
     release_opening_rad=NEVER_RELEASE_OPENING,
     balance_guard=False,
+    friction_cones=False,
 )
 
 RESIDUAL_PRESETS: dict[str, ResidualConfig] = {
@@ -307,6 +354,14 @@ RESIDUAL_PRESETS: dict[str, ResidualConfig] = {
     "dexteleop_no_margin": ResidualConfig(hold_margin=UNLIMITED_HOLD_MARGIN),
     "dexteleop_no_release": ResidualConfig(release_opening_rad=NEVER_RELEASE_OPENING),
     "force_tracking_arm_hand": ResidualConfig(method="force_tracking", residual_joints="arm_hand"),
+    # The friction cones (docs/method.md), and their elements one off each.
+    "dexteleop_cones": ResidualConfig(friction_cones=True),
+    "force_tracking_cones": ResidualConfig(method="force_tracking", friction_cones=True),
+    "dexteleop_cones_no_friction_estimate": ResidualConfig(
+        friction_cones=True, friction_estimate=False
+    ),
+    "dexteleop_cones_no_load_floor": ResidualConfig(friction_cones=True, load_floor=False),
+    "dexteleop_cones_no_pass_through": ResidualConfig(friction_cones=True, cone_pass_through=False),
 }
 
 

@@ -173,8 +173,10 @@ def _replay_ticks(
     q_meas = sim.joint_positions()
     f, p = robot.read_tactile(q_meas)
     for k in range(T):
-        J = jacobians.compute(q_meas, p) if jacobians is not None else None
-        out = residual.compute(traj.q_tele[k], q_meas, f, p, J)
+        J, frames = None, None
+        if jacobians is not None:
+            J, frames = jacobians.compute(q_meas, p), jacobians.fingertip_frames(q_meas)
+        out = residual.compute(traj.q_tele[k], q_meas, f, p, J, frames)
         # The array form of send_action: the same limits and safety checks.
         robot.send_joint_array(out.q_final)
         # Measured after the step: what the tick's command produced (the robot's own

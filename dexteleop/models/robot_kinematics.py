@@ -78,6 +78,12 @@ class RobotKinematics:
         self._update(q)
         return np.array([self.data.oMf[f].translation for f in self.fingertip_frame_ids])
 
+    def fingertip_frames(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """World rotations (10, 3, 3) and positions (10, 3) [m] of the fingertip frames."""
+        self._update(q)
+        frames = [self.data.oMf[f] for f in self.fingertip_frame_ids]
+        return np.array([f.rotation for f in frames]), np.array([f.translation for f in frames])
+
     def frame_jacobian(self, q: ArrayLike, frame: str) -> NDArray[np.float64]:
         """World-aligned 6xN Jacobian of a frame: rows (linear [m/rad], angular [1])."""
         self._update(q)

@@ -30,6 +30,8 @@ from dexteleop.spatial import matrix_to_quat, rpy_to_matrix, rpy_to_quat
 PHALANX_RADIUS = 0.009
 THUMB_MC_RADIUS = 0.012
 PAD_RADIUS = 0.0085
+# The pad capsule starts this far along the distal phalanx [m] (clear of its joint).
+PAD_START = 0.004
 # Sites live in a geom group that the default renderer options hide.
 SITE_GROUP = 4
 # Palm collision box in the palm frame: centre and half-sizes [m] (fingers extend along +Z,
@@ -59,6 +61,24 @@ def fingertip_in_distal(finger: str) -> tuple[np.ndarray, np.ndarray]:
     pos = R_el @ np.array([0.0, -FINGERTIP_OFFSET[finger], 0.0])
     quat = matrix_to_quat(R_el @ rpy_to_matrix(FINGERTIP_RPY))
     return pos, quat
+
+
+def pad_segment_in_fingertip(finger: str) -> tuple[np.ndarray, np.ndarray]:
+    """Axis segment (start, end) [m] of a finger's pad capsule in its ``*_fingertip`` frame.
+
+    The pad is the capsule of radius :data:`PAD_RADIUS` around this segment; the segment
+    runs from the phalanx base towards the tip, so ``end - start`` is the pad axis.
+    """
+    tip_pos, tip_quat = fingertip_in_distal(finger)
+    length = float(np.linalg.norm(tip_pos))
+    axis = tip_pos / length
+    R_tip = np.empty(9)
+    mujoco.mju_quat2Mat(R_tip, np.asarray(tip_quat, dtype=float))
+    R_tip = R_tip.reshape(3, 3)
+    # A distal-frame point t * axis sits at R_tip^T (t * axis - tip_pos) in the tip frame.
+    start = R_tip.T @ ((PAD_START - length) * axis)
+    end = R_tip.T @ (-PAD_RADIUS * axis)
+    return start, end
 
 
 def add_sharpa_wave(
@@ -143,7 +163,7 @@ def add_sharpa_wave(
         distal.add_geom(
             name=f"{side}_{finger}_pad_geom",
             type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-            fromto=(*(0.004 * axis), *((length - PAD_RADIUS) * axis)),
+            fromto=(*(PAD_START * axis), *((length - PAD_RADIUS) * axis)),
             size=(PAD_RADIUS, 0.0, 0.0),
             rgba=(0.2, 0.8, 0.3, 1.0),
             solref=pad.solref,

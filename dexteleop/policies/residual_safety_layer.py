@@ -44,7 +44,13 @@ class ResidualSafetyLayer:
         ``<tip>.force_*``, ``<tip>.contact_*``).
         """
         readings = readings_from_observation(observation)
-        jac = self.jacobians.compute(readings.q_measured, readings.points_world)
+        q = readings.q_measured
+        jac = self.jacobians.compute(q, readings.points_world)
         return self.residual.compute(
-            q_policy, readings.q_measured, readings.forces_world, readings.points_world, jac
+            q_policy,
+            q,
+            readings.forces_world,
+            readings.points_world,
+            jac,
+            self.jacobians.fingertip_frames(q),
         )

@@ -34,3 +34,10 @@ class ContactJacobians:
         if bad.any():
             points[bad] = self.kinematics.fingertip_positions(q_measured)[bad]
         return self.kinematics.contact_jacobians(q_measured, points)
+
+    def fingertip_frames(
+        self, q_measured: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """World rotations (10, 3, 3) and positions (10, 3) [m] of the fingertip frames at
+        ``q_measured`` [rad] (where the pads are, for the friction cones)."""
+        return self.kinematics.fingertip_frames(q_measured)

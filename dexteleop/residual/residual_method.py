@@ -24,6 +24,12 @@ from dexteleop.models.bimanual_constants import HAND_SLICES, NUM_FINGERTIPS, NUM
 from dexteleop.models.sharpa_wave_constants import FINGERS, HAND_JOINT_NAMES, SIDES
 from dexteleop.residual.box_qp import BoxQPResult
 from dexteleop.residual.contact_state import ContactEstimate
+from dexteleop.residual.friction_cones import (
+    ContactCones,
+    FrictionEstimate,
+    cone_window,
+    load_floor,
+)
 from dexteleop.residual.object_load import LoadTargets, ObjectLoadEstimator
 from dexteleop.residual.qp_solvers import BoxQPBackend, make_box_qp_solver
 from dexteleop.residual.residual_problem import JointLimits, ResidualProblem, ResidualQP
@@ -99,8 +105,10 @@ class ResidualMethod(ABC):
         q_cmd_prev: NDArray[np.float64],
         contact: ContactEstimate,
         jacobians: NDArray[np.float64] | None,
+        cones: tuple[ContactCones, FrictionEstimate] | None = None,
     ) -> RawResidual:
-        """Raw residual for this tick (see :class:`ResidualProblem.build` for the arguments)."""
+        """Raw residual for this tick (see :class:`ResidualProblem.build` for the arguments;
+        ``cones``: this tick's friction-cone split and estimate, None without them)."""
 
 
 class NoResidual(ResidualMethod):
@@ -109,7 +117,7 @@ class NoResidual(ResidualMethod):
     name = "none"
     needs_jacobians = False
 
-    def compute(self, q_tele, dq_prev, q_cmd_prev, contact, jacobians) -> RawResidual:
+    def compute(self, q_tele, dq_prev, q_cmd_prev, contact, jacobians, cones=None) -> RawResidual:
         return RawResidual(np.zeros(NUM_JOINTS), None, None)
 
 
@@ -133,7 +141,7 @@ class JointPDResidual(ResidualMethod):
     def reset(self) -> None:
         self.e_prev[:] = 0.0
 
-    def compute(self, q_tele, dq_prev, q_cmd_prev, contact, jacobians) -> RawResidual:
+    def compute(self, q_tele, dq_prev, q_cmd_prev, contact, jacobians, cones=None) -> RawResidual:
         cfg = self.config
         e = np.maximum(contact.magnitudes - cfg.f_max, 0.0)
         u = np.maximum(cfg.pd_kp * e + cfg.pd_kd * (e - self.e_prev) / cfg.dt, 0.0)
@@ -177,7 +185,7 @@ class QPResidual(ResidualMethod):
             self._solvers[key] = solver
         return solver
 
-    def compute(self, q_tele, dq_prev, q_cmd_prev, contact, jacobians) -> RawResidual:
+    def compute(self, q_tele, dq_prev, q_cmd_prev, contact, jacobians, cones=None) -> RawResidual:
         dq = self.problem.nominal_residual(dq_prev)
         # Updated on every tick (contact or not) so that a release forgets the object.
         load = self._load_targets(contact)
@@ -188,6 +196,13 @@ class QPResidual(ResidualMethod):
                 f"residual method {self.name!r} needs contact Jacobians (10, 3, 56); got None"
             )
         targets = None if load is None else (load.force, load.torque)
+        window = None
+        if cones is not None:
+            split, friction = cones
+            floor = None
+            if load is not None and self.config.load_floor:
+                floor = load_floor(self.config, contact, split, friction, load)
+            window = cone_window(self.config, split, friction, floor)
         problem = self.problem.build(
             q_tele,
             dq_prev,
@@ -196,6 +211,7 @@ class QPResidual(ResidualMethod):
             jacobians,
             balance=self.balance,
             load_targets=targets,
+            window=window,
         )
         qp = problem.qp
         joints = problem.joints
@@ -217,23 +233,24 @@ class QPResidual(ResidualMethod):
         """Keep ``l_B`` secondary: use it only as far as the force window allows.
 
         The balance rows may trade one finger's force against another's. If the full
-        solution predicts an active fingertip outside ``[f_min, f_max]``, the force-tracking
+        solution predicts an active fingertip outside its window (``[f_min, f_max]``, or
+        the cone window), the force-tracking
         solution ``x_F`` (no balance rows) is computed and the residual is
         ``x_F + s (x_full - x_F)`` with the largest ``s`` in [0, 1] that leaves no predicted
         force further outside the window than ``x_F`` does. Predicted forces are affine in
         ``x``, so ``s`` is exact, and the blend stays inside the (convex) box.
         """
-        cfg = self.config
         fhat, G = problem.predicted_forces, problem.force_sensitivity
         act = contact.active
+        lo, hi = problem.window.lower[act], problem.window.upper[act]
         p_full = fhat[act] - G[act] @ full.x
-        if np.all((p_full >= cfg.f_min) & (p_full <= cfg.f_max)):
+        if np.all((p_full >= lo) & (p_full <= hi)):
             return full, 1.0
         qp = problem.local_qp
         local = self._solver(problem.joints, "local").solve(qp.H, qp.g, qp.lower, qp.upper, x0)
         p_loc = fhat[act] - G[act] @ local.x
-        upper = np.maximum(cfg.f_max, p_loc)
-        lower = np.minimum(cfg.f_min, p_loc)
+        upper = np.maximum(hi, p_loc)
+        lower = np.minimum(lo, p_loc)
         d = p_full - p_loc
         with np.errstate(divide="ignore", invalid="ignore"):
             room = np.where(

@@ -43,6 +43,11 @@ from dexteleop.residual.contact_stiffness import (
     ContactStiffness,
     default_joint_stiffness,
 )
+from dexteleop.residual.friction_cones import (
+    ConeWindow,
+    magnitude_window,
+    pass_operator_closing,
+)
 
 FINGERS_PER_HAND = NUM_FINGERTIPS // 2
 
@@ -124,7 +129,9 @@ def deadband(r: NDArray[np.float64], epsilon: float) -> NDArray[np.float64]:
 
 
 def force_window_errors(
-    forces: NDArray[np.float64], f_min: float, f_max: float
+    forces: NDArray[np.float64],
+    f_min: float | NDArray[np.float64],
+    f_max: float | NDArray[np.float64],
 ) -> NDArray[np.float64]:
     """Scalar force error ``e_i`` [N]: how far ``forces`` lie above ``f_max`` (> 0) or below
     ``f_min`` (< 0); zero inside the window."""
@@ -165,18 +172,20 @@ class ResidualQP(NamedTuple):
         joints: indices (into the 56 joints) of the QP variables.
         force_errors: (10,) ``e_i`` [N]: measured force outside the window (0 inside it
             and for inactive fingertips).
-        predicted_forces: (10,) ``fhat_i`` [N]: force magnitude the operator's command
-            would produce without a residual change.
+        predicted_forces: (10,) ``fhat_i`` [N]: force along each push direction (the
+            normal force with the cones, else the magnitude) the operator's command would
+            produce without a residual change.
         net_force_errors: (n_groups, 3) deadbanded ``r_F`` [N].
         net_torque_errors: (n_groups, 3) deadbanded ``r_tau`` [N m].
         rows: stacked weighted rows ``M`` with targets ``b``: the QP cost is
             ``1/2 dq'H_0 dq + g_0'dq + ||M dq + b||^2``.
         targets: ``b``.
         stiffness: (10,) contact stiffness ``K_i`` used for each fingertip [N/m].
-        force_sensitivity: (10, n) ``G`` with ``fhat - G dq[joints]`` the predicted force
-            magnitudes after the residual [N] (zero rows for inactive fingertips).
+        force_sensitivity: (10, n) ``G`` with ``fhat - G dq[joints]`` the predicted forces
+            after the residual [N] (zero rows for inactive fingertips).
         local_qp: the same QP without the balance rows (force tracking only), when balance
             rows are present, else None; the balance guard blends towards its solution.
+        window: the per-fingertip force window and push directions used.
     """
 
     qp: BoxQP
@@ -190,6 +199,7 @@ class ResidualQP(NamedTuple):
     stiffness: NDArray[np.float64]
     force_sensitivity: NDArray[np.float64]
     local_qp: BoxQP | None
+    window: ConeWindow
 
 
 class _ContactLinearisation(NamedTuple):
@@ -197,7 +207,7 @@ class _ContactLinearisation(NamedTuple):
 
     Attributes:
         act: indices of the active fingertips.
-        normals: (10, 3) unit force directions (zero without force).
+        normals: (10, 3) unit push directions into the fingertip (the window's).
         J_act: (a, 3, 56) the active fingertips' contact Jacobians [m/rad].
         normal_rows: (a, 56) ``n_i^T J_i`` [m/rad].
         K: (10,) contact stiffness ``K_i`` [N/m].
@@ -251,6 +261,7 @@ class ResidualProblem:
         jacobians: ArrayLike,
         balance: bool = True,
         load_targets: tuple[ArrayLike, ArrayLike] | None = None,
+        window: ConeWindow | None = None,
     ) -> ResidualQP:
         """Build the QP for this tick.
 
@@ -266,6 +277,8 @@ class ResidualProblem:
             load_targets: per-group ``(F*, tau*)``, each (n_groups, 3) [N], [N m] (the load
                 estimate of ``ObjectLoadEstimator``; a NaN row drops that group's force or
                 torque rows); None: the config's constant targets.
+            window: per-fingertip force window and push directions (``cone_window``);
+                None: the paper's ``||f_i||`` in ``[f_min, f_max]`` along the force.
         """
         q_tele = np.asarray(q_tele, dtype=float)
         dq_prev = np.asarray(dq_prev, dtype=float)
@@ -279,8 +292,12 @@ class ResidualProblem:
         # hand and held object together, so it changes no grasp force.
         c = np.where(self.correctable, np.asarray(q_cmd_prev, dtype=float) - q_tele, 0.0)
         joints = self._branch_joints(contact.active)
-        lin = self._linearise(contact, J_all, c)
-        r, step = self._force_steps(contact, lin)
+        if window is None:
+            window = magnitude_window(self.config, contact)
+        lin = self._linearise(contact, J_all, c, window)
+        if self.config.cone_pass_through and window.at_limit.any():
+            window = pass_operator_closing(window, lin.fhat, self.config.f_hard)
+        r, step = self._force_steps(contact, lin, window)
         J = lin.J_act[:, :, joints]  # (a, 3, n): active fingertips only, row k is fingertip act[k]
         # Predicted force magnitudes after the residual: fhat - G dq.
         G = np.zeros((NUM_FINGERTIPS, joints.size))
@@ -309,22 +326,21 @@ class ResidualProblem:
             stiffness=lin.K,
             force_sensitivity=G,
             local_qp=local_qp,
+            window=window,
         )
 
     def _linearise(
-        self, contact: ContactEstimate, J_all: NDArray[np.float64], c: NDArray[np.float64]
+        self,
+        contact: ContactEstimate,
+        J_all: NDArray[np.float64],
+        c: NDArray[np.float64],
+        window: ConeWindow,
     ) -> _ContactLinearisation:
         """Normals, stiffness and the force the operator's command alone would produce."""
         cfg = self.config
         active = contact.active
         act = np.flatnonzero(active)
-        mags = contact.magnitudes
-        normals = np.divide(
-            contact.forces,
-            mags[:, None],
-            out=np.zeros_like(contact.forces),
-            where=mags[:, None] > 0,
-        )
+        normals = window.directions
         # n_i^T J_i of the active fingertips, all 56 joints: the stiffness model and the force
         # sensitivity G both need it.
         J_act = J_all[act]  # (a, 3, 56)
@@ -335,7 +351,8 @@ class ResidualProblem:
         # Fingertip displacement the applied residual commands, re-expressed against today's
         # operator command [m]; the measured force responds to it through K_i.
         Jc = J_all @ c
-        # Force on each fingertip the operator's command alone would produce: f_i + K_i J_i c.
+        # Force on each fingertip the operator's command alone would produce: f_i + K_i J_i c
+        # (its component along the push direction).
         f_pred = contact.forces + K[:, None] * Jc
         fhat = np.zeros(NUM_FINGERTIPS)
         fhat[active] = np.einsum("ij,ij->i", normals[active], f_pred[active])
@@ -344,7 +361,7 @@ class ResidualProblem:
         return _ContactLinearisation(act, normals, J_act, normal_rows, K, Jc, fhat, x_c)
 
     def _force_steps(
-        self, contact: ContactEstimate, lin: _ContactLinearisation
+        self, contact: ContactEstimate, lin: _ContactLinearisation, window: ConeWindow
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(e_i, s_i)``: the measured force's window error [N] and the normal step [m].
 
@@ -354,28 +371,29 @@ class ResidualProblem:
         linear extrapolation over centimetres (fhat) is what made it jump between ticks.
         """
         cfg = self.config
-        active, mags, K, x_c = contact.active, contact.magnitudes, lin.K, lin.x_c
+        active, K, x_c = contact.active, lin.K, lin.x_c
+        mags, lo, hi = window.pressing, window.lower, window.upper
         r = np.zeros(NUM_FINGERTIPS)
-        r[active] = force_window_errors(mags[active], cfg.f_min, cfg.f_max)
+        r[active] = force_window_errors(mags[active], lo[active], hi[active])
         step = np.zeros(NUM_FINGERTIPS)
         step[active] = cfg.force_gain * r[active] / K[active]
         # Closing (r < 0) first gives back the residual's own opening, then squeezes at most
-        # max(hold_margin, (f_min - f_release) / K_i) beyond the operator's command: enough
+        # max(hold_margin, (f_lo - f_release) / K_i) beyond the operator's command: enough
         # to ride out a tracking error that briefly opens the hand (~1 cm on a Quest), while
         # an operator who opens the hand further releases the object.
-        floor = np.minimum(x_c, -np.maximum(cfg.hold_margin, (cfg.f_min - cfg.f_release) / K))
+        floor = np.minimum(x_c, -np.maximum(cfg.hold_margin, (lo - cfg.f_release) / K))
         step = np.where(r < 0.0, np.maximum(step, np.minimum(floor - x_c, 0.0)), step)
         if cfg.window_relax:
             # Inside the window the residual has nothing to correct: give back its own normal
             # displacement x_c (opening if > 0, closing if < 0), by at most what keeps the
-            # measured force inside [f_min, f_max] with the gain alpha. Holding it instead kept
+            # measured force inside [f_lo, f_hi] with the gain alpha. Holding it instead kept
             # a hand opened by a transient (a tracking spike, finger-finger contact) open for
             # as long as the contact lasted, so the operator could no longer close it.
             f_in = mags[active]
             give = np.where(
                 x_c[active] > 0.0,
-                -np.minimum(x_c[active], cfg.force_gain * (cfg.f_max - f_in) / K[active]),
-                np.minimum(-x_c[active], cfg.force_gain * (f_in - cfg.f_min) / K[active]),
+                -np.minimum(x_c[active], cfg.force_gain * (hi[active] - f_in) / K[active]),
+                np.minimum(-x_c[active], cfg.force_gain * (f_in - lo[active]) / K[active]),
             )
             inside = r[active] == 0.0
             step[active] = np.where(inside, give, step[active])

@@ -23,6 +23,13 @@ from dexteleop.residual.contact_state import (
     ContactState,
     ResidualInputError,
 )
+from dexteleop.residual.friction_cones import (
+    ContactCones,
+    FrictionEstimate,
+    FrictionEstimator,
+    PadGeometry,
+    split_cones,
+)
 from dexteleop.residual.object_load import LoadTargets
 from dexteleop.residual.release_intent import ReleaseIntent
 from dexteleop.residual.residual_method import ResidualMethod, make_residual_method
@@ -45,6 +52,9 @@ class ResidualInput(NamedTuple):
         points_world: (10, 3) contact points, world [m].
         jacobians: (10, 3, 56) contact-point Jacobians at ``q_measured`` [m/rad], or None
             for methods that need none (``none``, ``pd``).
+        fingertip_frames: world rotations (10, 3, 3) and positions (10, 3) [m] of the
+            fingertip frames at ``q_measured`` (where the pads are, for the friction
+            cones), or None: no cones on this tick.
     """
 
     q_tele: ArrayLike
@@ -52,6 +62,7 @@ class ResidualInput(NamedTuple):
     forces_world: ArrayLike
     points_world: ArrayLike
     jacobians: ArrayLike | None = None
+    fingertip_frames: tuple[ArrayLike, ArrayLike] | None = None
 
 
 class ResidualOutput(NamedTuple):
@@ -69,6 +80,9 @@ class ResidualOutput(NamedTuple):
             through (1 without a guard intervention).
         load: the balance targets ``F*``, ``tau*`` and the held-mass estimate of this tick
             (``dexteleop`` with ``balance_targets="load"``), else None.
+        cones: the friction-cone split of this tick (``friction_cones`` with fingertip
+            frames), else None.
+        friction: the friction estimate of this tick, with ``cones``.
     """
 
     dq: NDArray[np.float64]
@@ -80,6 +94,8 @@ class ResidualOutput(NamedTuple):
     held: bool
     balance_scale: float = 1.0
     load: LoadTargets | None = None
+    cones: ContactCones | None = None
+    friction: FrictionEstimate | None = None
 
 
 @dataclass
@@ -127,6 +143,8 @@ class TactileResidual:
         self.method: ResidualMethod = make_residual_method(
             self.config.method, self.config, self.limits
         )
+        self.pads = PadGeometry.default()
+        self.friction = FrictionEstimator(self.config, self.contact_state.groups)
         self.delta = slew_limits(self.limits, self.config)
         self.dq_prev = np.zeros(NUM_JOINTS)
         self.q_cmd_prev: NDArray[np.float64] | None = None
@@ -137,6 +155,7 @@ class TactileResidual:
         self.contact_state.reset()
         self.release_intent.reset()
         self.method.reset()
+        self.friction.reset()
         self.dq_prev = np.zeros(NUM_JOINTS)
         self.q_cmd_prev = None
         self.stats = ResidualEpisodeStats()
@@ -148,6 +167,7 @@ class TactileResidual:
         forces_world: ArrayLike,
         points_world: ArrayLike,
         jacobians: ArrayLike | None = None,
+        fingertip_frames: tuple[ArrayLike, ArrayLike] | None = None,
     ) -> ResidualOutput:
         """Residual for this tick; updates the persistent state.
 
@@ -157,6 +177,8 @@ class TactileResidual:
             forces_world: (10, 3) fingertip forces, world [N].
             points_world: (10, 3) contact points, world [m].
             jacobians: (10, 3, 56) contact Jacobians at ``q_measured`` [m/rad].
+            fingertip_frames: world rotations (10, 3, 3) and positions (10, 3) [m] of the
+                fingertip frames at ``q_measured``; None: no friction cones this tick.
         """
         q_tele = _joint_vector(q_tele, "q_tele")
         _joint_vector(q_measured, "q_measured")
@@ -177,8 +199,9 @@ class TactileResidual:
             contact = contact._replace(
                 weights=np.where(bad, 0.0, contact.weights), active=contact.active & ~bad
             )
+        cones = self._cones(contact, fingertip_frames)
         q_cmd_prev = self.q_cmd_prev if self.q_cmd_prev is not None else q_tele
-        raw = self.method.compute(q_tele, self.dq_prev, q_cmd_prev, contact, J)
+        raw = self.method.compute(q_tele, self.dq_prev, q_cmd_prev, contact, J, cones)
         dq_raw = raw.dq
         held = not np.isfinite(dq_raw).all()
         dq = self.clamp(q_tele, self.dq_prev if held else dq_raw)
@@ -204,7 +227,30 @@ class TactileResidual:
             held,
             raw.balance_scale,
             raw.load,
+            None if cones is None else cones[0],
+            None if cones is None else cones[1],
         )
+
+    def _cones(
+        self,
+        contact: ContactEstimate,
+        fingertip_frames: tuple[ArrayLike, ArrayLike] | None,
+    ) -> tuple[ContactCones, FrictionEstimate] | None:
+        """This tick's cone split and friction estimate (None: cones off or no frames)."""
+        if not self.config.friction_cones or fingertip_frames is None:
+            return None
+        R = np.asarray(fingertip_frames[0], dtype=float)
+        p = np.asarray(fingertip_frames[1], dtype=float)
+        if R.shape != (NUM_FINGERTIPS, 3, 3) or p.shape != (NUM_FINGERTIPS, 3):
+            raise ResidualInputError(
+                f"fingertip_frames have shapes {R.shape} and {p.shape}; expected "
+                f"({NUM_FINGERTIPS}, 3, 3) and ({NUM_FINGERTIPS}, 3)"
+            )
+        if not (np.isfinite(R).all() and np.isfinite(p).all()):
+            return None  # no pad geometry this tick: the magnitude window, as without cones
+        local = self.pads.local_points(R, p, contact.points)
+        split = split_cones(contact, self.pads.normals(R, local), local)
+        return split, self.friction.update(contact, split)
 
     def compute_input(self, inp: ResidualInput) -> ResidualOutput:
         """:meth:`compute` on a :class:`ResidualInput`."""

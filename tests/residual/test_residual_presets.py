@@ -20,8 +20,12 @@ def test_every_preset_runs_a_tick(name):
     J = 0.05 * rng.standard_normal((10, 3, 56))
     f = np.zeros((10, 3))
     f[5], f[6] = [0.0, 0.0, 10.0], [0.0, 0.0, -4.0]
-    out = res.compute(Q, Q, f, rng.uniform(-0.05, 0.05, (10, 3)), J)
-    assert np.isfinite(out.q_final).all()
+    points = rng.uniform(-0.05, 0.05, (10, 3))
+    frames = (np.broadcast_to(np.eye(3), (10, 3, 3)), points + [0.0, 0.0, 0.01])
+    for _ in range(3):  # with the fingertip frames, so the friction cones run too
+        out = res.compute(Q, Q, f, points, J, frames)
+        assert np.isfinite(out.q_final).all()
+        assert (out.cones is not None) == res.config.friction_cones
 
 
 def test_paper_preset_is_the_literal_formulation():
@@ -30,9 +34,13 @@ def test_paper_preset_is_the_literal_formulation():
     assert p.stiffness_model == "constant" and p.force_gain == 1.0
     assert not p.window_relax and p.hold_margin >= 1.0 and not p.balance_guard
     assert p.release_opening_rad >= 10.0  # the paper's residual never lets go
+    assert not p.friction_cones  # the paper's window is on ||f_i||
     json.dumps(dataclasses.asdict(p), allow_nan=False)  # reports serialise presets
     default = ResidualConfig()
     assert default.residual_joints == "hand" and default.balance_guard and default.window_relax
+    assert not default.friction_cones  # opt-in: preset dexteleop_cones (docs/method.md)
+    cones = residual_preset("dexteleop_cones")
+    assert cones.friction_cones and cones.friction_estimate and cones.cone_pass_through
     # Overrides keep the signature the evaluation relies on.
     assert residual_preset("paper", f_max=6.0).f_max == 6.0
     with pytest.raises(ConfigError, match=r"valid: .*paper"):
