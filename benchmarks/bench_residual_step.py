@@ -1,8 +1,9 @@
 """Tactile residual step per control tick, with and without the friction cones.
 
 The inputs are those of a real episode: one Ball Assembly replay trial (the evaluation's
-``ReplayRunner``, default residual) is run once and every tick's residual inputs (command,
-measured joints, tactile forces and points, contact Jacobians, fingertip frames) are kept.
+``ReplayRunner``, preset ``dexteleop_cones``) is run once and every tick's residual inputs
+(command, measured joints, tactile forces and points, contact Jacobians, fingertip frames)
+are kept.
 Each preset then replays those inputs through a fresh ``TactileResidual.compute``, the call
 the teleoperator and the evaluation make, and the time of each call is recorded (the
 Jacobians and frames come from the robot model, outside the residual, as in the
@@ -53,8 +54,9 @@ def record_inputs(trajectory: str) -> list[tuple[Any, ...]]:
         runner = ReplayRunner()
         spec = TrialSpec(
             task="ball_assembly",
-            method="dexteleop",
-            residual=residual_preset("dexteleop"),
+            # With the cones on, so that the fingertip frames are among the inputs.
+            method="dexteleop_cones",
+            residual=residual_preset("dexteleop_cones"),
             trajectory=0,
             trajectory_path=trajectory,
             trial=0,

@@ -243,14 +243,13 @@ class DexTeleopQuest(Teleoperator):
         self._q_cmd = q_tele.copy()
         q_meas = self._feedback.q_measured if self._feedback is not None else self._q_final
         if self._feedback is not None:
-            jac = self._jacobians.compute(q_meas, self._feedback.points_world)
+            fb = self._feedback
+            jac = self._jacobians.compute(q_meas, fb.points_world)
+            frames = None
+            if self.residual.uses_fingertip_frames:
+                frames = self._jacobians.fingertip_frames(q_meas)
             out = self.residual.compute(
-                q_tele,
-                q_meas,
-                self._feedback.forces_world,
-                self._feedback.points_world,
-                jac,
-                self._jacobians.fingertip_frames(q_meas),
+                q_tele, q_meas, fb.forces_world, fb.points_world, jac, frames
             )
         else:
             zeros = np.zeros((NUM_FINGERTIPS, 3))

@@ -175,7 +175,9 @@ def _replay_ticks(
     for k in range(T):
         J, frames = None, None
         if jacobians is not None:
-            J, frames = jacobians.compute(q_meas, p), jacobians.fingertip_frames(q_meas)
+            J = jacobians.compute(q_meas, p)
+            if residual.uses_fingertip_frames:
+                frames = jacobians.fingertip_frames(q_meas)
         out = residual.compute(traj.q_tele[k], q_meas, f, p, J, frames)
         # The array form of send_action: the same limits and safety checks.
         robot.send_joint_array(out.q_final)

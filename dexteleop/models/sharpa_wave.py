@@ -72,6 +72,8 @@ def pad_segment_in_fingertip(finger: str) -> tuple[np.ndarray, np.ndarray]:
     tip_pos, tip_quat = fingertip_in_distal(finger)
     length = float(np.linalg.norm(tip_pos))
     axis = tip_pos / length
+    # MuJoCo's own conversion of the site quaternion: the closed-loop replays are sensitive
+    # to rounding, and spatial.quat_to_matrix differs from it in the last bit.
     R_tip = np.empty(9)
     mujoco.mju_quat2Mat(R_tip, np.asarray(tip_quat, dtype=float))
     R_tip = R_tip.reshape(3, 3)

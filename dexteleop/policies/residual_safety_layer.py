@@ -46,11 +46,7 @@ class ResidualSafetyLayer:
         readings = readings_from_observation(observation)
         q = readings.q_measured
         jac = self.jacobians.compute(q, readings.points_world)
+        frames = self.jacobians.fingertip_frames(q) if self.residual.uses_fingertip_frames else None
         return self.residual.compute(
-            q_policy,
-            q,
-            readings.forces_world,
-            readings.points_world,
-            jac,
-            self.jacobians.fingertip_frames(q),
+            q_policy, q, readings.forces_world, readings.points_world, jac, frames
         )

@@ -116,7 +116,6 @@ class ContactCones(NamedTuple):
         ratio: (10,) ``|f_t| / f_n`` (0 where not valid).
         valid: (10,) the split is a pad contact (``f_n > 0`` and ratio at most
             :data:`MAX_CONE_RATIO`).
-        local_points: (10, 3) contact points in their fingertip frames [m].
     """
 
     inward_normals: NDArray[np.float64]
@@ -126,14 +125,15 @@ class ContactCones(NamedTuple):
     tangential_force: NDArray[np.float64]
     ratio: NDArray[np.float64]
     valid: NDArray[np.bool_]
-    local_points: NDArray[np.float64]
 
 
-def split_cones(
-    contact: ContactEstimate,
-    normals_out: NDArray[np.float64],
-    local_points: NDArray[np.float64],
-) -> ContactCones:
+def force_directions(contact: ContactEstimate) -> NDArray[np.float64]:
+    """(10, 3) unit directions of the fingertip forces (zero rows without force)."""
+    f, mags = contact.forces, contact.magnitudes
+    return np.divide(f, mags[:, None], out=np.zeros_like(f), where=mags[:, None] > 0)
+
+
+def split_cones(contact: ContactEstimate, normals_out: NDArray[np.float64]) -> ContactCones:
     """Normal/tangential split of the active contacts' forces about the pad normals."""
     f = contact.forces
     fn = -np.einsum("ij,ij->i", f, normals_out)
@@ -142,17 +142,14 @@ def split_cones(
     has_normal = np.einsum("ij,ij->i", normals_out, normals_out) > 0.5
     valid = contact.active & has_normal & (fn > 0.0) & (ft <= MAX_CONE_RATIO * fn)
     ratio = np.divide(ft, fn, out=np.zeros_like(ft), where=valid)
-    mags = contact.magnitudes
-    force_dir = np.divide(f, mags[:, None], out=np.zeros_like(f), where=mags[:, None] > 0)
     return ContactCones(
         inward_normals=-normals_out,
-        force_directions=force_dir,
-        magnitudes=mags,
+        force_directions=force_directions(contact),
+        magnitudes=contact.magnitudes,
         normal_force=np.where(valid, fn, 0.0),
         tangential_force=np.where(valid, ft, 0.0),
         ratio=ratio,
         valid=valid,
-        local_points=local_points,
     )
 
 
@@ -318,11 +315,9 @@ def pass_operator_closing(
 
 def magnitude_window(config: ResidualConfig, contact: ContactEstimate) -> ConeWindow:
     """The paper's window: ``||f_i||`` in ``[f_min, f_max]`` along the force direction."""
-    f, mags = contact.forces, contact.magnitudes
-    directions = np.divide(f, mags[:, None], out=np.zeros_like(f), where=mags[:, None] > 0)
     return ConeWindow(
-        directions,
-        mags,
+        force_directions(contact),
+        contact.magnitudes,
         np.full(NUM_FINGERTIPS, config.f_min),
         np.full(NUM_FINGERTIPS, config.f_max),
         np.zeros(NUM_FINGERTIPS, dtype=bool),

@@ -231,6 +231,12 @@ class TactileResidual:
             None if cones is None else cones[1],
         )
 
+    @property
+    def uses_fingertip_frames(self) -> bool:
+        """Whether :meth:`compute` reads ``fingertip_frames`` (the friction cones are on);
+        callers may pass None otherwise and skip computing them."""
+        return self.config.friction_cones
+
     def _cones(
         self,
         contact: ContactEstimate,
@@ -249,7 +255,7 @@ class TactileResidual:
         if not (np.isfinite(R).all() and np.isfinite(p).all()):
             return None  # no pad geometry this tick: the magnitude window, as without cones
         local = self.pads.local_points(R, p, contact.points)
-        split = split_cones(contact, self.pads.normals(R, local), local)
+        split = split_cones(contact, self.pads.normals(R, local))
         return split, self.friction.update(contact, split)
 
     def compute_input(self, inp: ResidualInput) -> ResidualOutput:

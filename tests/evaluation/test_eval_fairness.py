@@ -91,3 +91,33 @@ def test_the_plan_pairs_every_method_with_the_same_trajectory_and_trials(tmp_pat
     for s in specs:
         methods.setdefault((s.task, s.trajectory, s.trial), []).append(s.method)
     assert all(sorted(v) == sorted(METHODS) for v in methods.values())
+
+
+@pytest.mark.parametrize(
+    ("preset", "with_frames"), [("dexteleop_cones", True), ("dexteleop", False)]
+)
+def test_the_replay_gives_the_cones_their_fingertip_frames(
+    short_trajectory: Path, preset: str, with_frames: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The friction cones need the fingertip frames: a replay of a cones preset passes them
+    (and its ticks in contact get a cone split), one without the cones skips computing them."""
+    import dexteleop.evaluation.replay_runner as replay_runner
+    from dexteleop.residual.tactile_residual import TactileResidual
+
+    seen: list[tuple[bool, bool]] = []
+
+    class Recording(TactileResidual):
+        def compute(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+            out = super().compute(*args, **kwargs)
+            frames = args[5] if len(args) > 5 else kwargs.get("fingertip_frames")
+            seen.append((frames is not None, out.cones is not None))
+            return out
+
+    monkeypatch.setattr(replay_runner, "TactileResidual", Recording)
+    runner = ReplayRunner()
+    try:
+        runner.run(_spec(short_trajectory, preset, 0))
+    finally:
+        runner.close()
+    assert seen and all(frames == with_frames for frames, _ in seen)
+    assert any(cones for _, cones in seen) == with_frames

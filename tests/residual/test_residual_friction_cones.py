@@ -93,7 +93,7 @@ def test_split_of_a_force_inside_its_cone_gives_no_cone_action():
     contact = _contact(force)
     normals = PADS.normals(R, PADS.local_points(R, p, contact.points))
     np.testing.assert_allclose(normals[THUMB], n_out, atol=1e-9)
-    cones = split_cones(contact, normals, PADS.local_points(R, p, contact.points))
+    cones = split_cones(contact, normals)
     assert cones.normal_force[THUMB] == pytest.approx(5.0)
     assert cones.tangential_force[THUMB] == pytest.approx(1.5)
     assert cones.ratio[THUMB] == pytest.approx(0.3)
@@ -187,7 +187,7 @@ def _feed(estimator, state, ratios_by_tip, ticks=1):
             ratio[tip], valid[tip] = r, True
         zeros = np.zeros((10, 3))
         cones = ContactCones(zeros, zeros, contact.magnitudes, 5.0 * valid, 5.0 * ratio,
-                             ratio, valid, zeros)  # fmt: skip
+                             ratio, valid)  # fmt: skip
         out = estimator.update(contact, cones)
     return out
 
