@@ -16,7 +16,8 @@ to show where drops come from.
 Usage::
 
     python benchmarks/bench_record.py [--seconds 60] [--episodes 1] [--viewer none rrd display]
-        [--sync] [--no_realtime] [--helper_nice 5] [--tactile_images]
+        [--sync] [--no_realtime] [--helper_nice 5] [--realtime_priority 10]
+        [--tactile_images]
 
 ``--episodes N`` records N consecutive episodes in one session (what a user's session
 does: encoder and viewer start-up fall in the first) and reports each one's dropped
@@ -54,6 +55,7 @@ from dexteleop.collector.record.record_config import (
 from dexteleop.collector.record.record_session import record
 from dexteleop.configs.residual import ResidualConfig
 from dexteleop.models.bimanual_constants import CAMERA_NAMES
+from dexteleop.realtime_priority import CONTROL_RT_PRIORITY
 from dexteleop.robots.config_dexteleop_bimanual import (
     DexTeleopBimanualConfig,
     SimCameraConfig,
@@ -104,6 +106,7 @@ def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any
         async_cameras=not args.sync,
         realtime=not args.no_realtime,
         helper_nice=args.helper_nice,
+        realtime_priority=args.realtime_priority,
     )
     gc_events: list[dict[str, float]] = []
     gc_t0: dict[str, float] = {}
@@ -136,6 +139,9 @@ def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any
         "ticks": ep.ticks,
         "dropped_ticks": ep.dropped,
         "episode_wall_s": round(ep.duration_s, 3),
+        "control_scheduling": ep.scheduling,
+        "dropped_ticks_per_episode": [e.dropped for e in summary.episodes],
+        "tick_ms_all_episodes": _ms([t for e in summary.episodes for t in e.tick_times_s]),
         "tick_ms": _ms(ep.tick_times_s),
         # The control thread's own CPU time per tick (tick_ms minus this: waiting).
         "tick_cpu_ms": _ms(ep.tick_cpu_s),
@@ -193,6 +199,8 @@ def run_once(args: argparse.Namespace, viewer: str, work: Path) -> dict[str, Any
                 "ticks": e.ticks,
                 "dropped_ticks": e.dropped,
                 "loop_hz": round(e.loop_hz, 3),
+                "control_scheduling": e.scheduling,
+                "tick_ms": _ms(e.tick_times_s),
                 "drop_events": e.drop_events,
             }
             for e in summary.episodes
@@ -229,6 +237,12 @@ def main() -> None:
         help="nice increment of the render worker, frame sink and encoders (0: none)",
     )
     ap.add_argument(
+        "--realtime_priority",
+        type=int,
+        default=CONTROL_RT_PRIORITY,
+        help="the control thread's SCHED_FIFO priority where permitted (0: normal scheduling)",
+    )
+    ap.add_argument(
         "--no_realtime",
         action="store_true",
         help="helpers at the control thread's priority, full GC collections mid-episode "
@@ -257,6 +271,7 @@ def main() -> None:
             child += ["--height", str(args.height), "--cameras", str(args.cameras)]
             child += ["--fps", str(args.fps), "--task", args.task] + (["--sync"] * args.sync)
             child += ["--no_realtime"] * args.no_realtime + ["--helper_nice", str(args.helper_nice)]
+            child += ["--realtime_priority", str(args.realtime_priority)]
             child += ["--tactile_images"] * args.tactile_images
             subprocess.run(child, check=True)
             runs.append(json.loads(Path(tmp.name).read_text()))
@@ -275,6 +290,7 @@ def main() -> None:
         "cameras_rendered": "inside the tick" if args.sync else "render worker process",
         "realtime": not args.no_realtime,
         "helper_nice": 0 if args.no_realtime else args.helper_nice,
+        "realtime_priority": 0 if args.no_realtime else args.realtime_priority,
         "runs": runs,
         "machine": {
             "cpu_count": os.cpu_count(),

@@ -22,6 +22,16 @@ thread for tens of milliseconds. Both show up as late ticks.
   thread that the scheduler has parked behind the render worker makes every matrix
   product wait for it. On a loaded 2-core machine the same tick CPU (11 ms) took 98 ms
   (p50) of wall with two BLAS threads and 53 ms with one.
+- With ``rt_priority`` it also moves the control thread to real-time scheduling
+  (``SCHED_FIFO``) for the phase where the user may (root, ``CAP_SYS_NICE`` or an
+  ``rtprio`` limit, as robot control stacks require): a nice value only changes a
+  thread's share of a contended core, so a helper can still hold the core for a few
+  milliseconds of every tick, while a real-time thread takes it the moment it wakes.
+  With three 640x480 cameras and a live ``.rrd`` on 2 cores (about 85 % busy), five 20 s
+  episodes dropped 0, 4, 0, 15 and 4 ticks at nice +5 alone and 0 in each with
+  ``SCHED_FIFO`` (tick p99 36 ms against 17 ms). Threads and processes the control thread
+  starts during the phase do not inherit it (``SCHED_RESET_ON_FORK``). Where it is not
+  permitted the phase runs at normal priority and says so once.
 """
 
 from __future__ import annotations
@@ -40,6 +50,11 @@ logger = logging.getLogger(__name__)
 # relative to the control thread: at +5 the scheduler gives the control thread about 3x
 # their share of a contended core, and the helpers still use every idle cycle.
 HELPER_NICE = 5
+
+# SCHED_FIFO priority of the control thread during a phase (1-99; 0: normal scheduling).
+# Any real-time priority runs before every normal thread; a low one leaves the kernel's
+# own real-time threads (interrupt threads at 50) ahead of it.
+CONTROL_RT_PRIORITY = 10
 
 # Generation-2 threshold while a phase runs: far more generation-1 collections than an
 # episode makes, so no full collection starts mid-phase.
@@ -86,6 +101,85 @@ def lower_process_priority(pid: int, increment: int = HELPER_NICE) -> bool:
     return True
 
 
+def _fifo_unavailable_reason(priority: int) -> str | None:
+    """Why the calling thread cannot run at ``SCHED_FIFO`` ``priority`` (None: it can)."""
+    if not all(hasattr(os, n) for n in ("sched_setscheduler", "SCHED_FIFO", "SCHED_RESET_ON_FORK")):
+        return "this platform has no SCHED_FIFO"
+    hi = os.sched_get_priority_max(os.SCHED_FIFO)
+    if not 1 <= priority <= hi:
+        return f"priority {priority} is outside SCHED_FIFO's range 1-{hi}"
+    return None
+
+
+class ControlThreadScheduling:
+    """Moves one thread to ``SCHED_FIFO`` and back (Linux).
+
+    ``enter()`` on the thread to raise (it applies to the calling thread only); ``leave()``
+    (from any thread) restores the policy it had. ``granted`` tells whether it runs
+    real-time; ``describe()`` says what it runs at, and why not where refused.
+    """
+
+    def __init__(self, priority: int = CONTROL_RT_PRIORITY) -> None:
+        if priority < 0:
+            raise ValueError(f"real-time priority {priority}; expected 0 (off) or 1-99")
+        self.priority = priority
+        self.granted = False
+        self.refused: str | None = None  # why SCHED_FIFO was not granted (None: not asked)
+        self._tid: int | None = None
+        self._saved: tuple[int, int] | None = None
+
+    def enter(self) -> bool:
+        """Raise the calling thread to ``SCHED_FIFO`` ``priority``; returns whether it is."""
+        if self.priority == 0 or self._tid is not None:
+            return self.granted
+        reason = _fifo_unavailable_reason(self.priority)
+        if reason is None:
+            tid = threading.get_native_id()
+            # The flag bit is part of the policy read back; only the policy is restored.
+            policy = os.sched_getscheduler(0) & ~os.SCHED_RESET_ON_FORK
+            saved = (policy, os.sched_getparam(0).sched_priority)
+            try:
+                os.sched_setscheduler(
+                    0, os.SCHED_FIFO | os.SCHED_RESET_ON_FORK, os.sched_param(self.priority)
+                )
+            except OSError as e:
+                reason = f"not permitted ({e.strerror})"
+            else:
+                self._tid, self._saved, self.granted = tid, saved, True
+        if reason is not None and self.refused is None:
+            self.refused = reason
+            logger.warning(
+                "the control thread runs at normal priority: SCHED_FIFO %d %s; ticks may be "
+                "dropped on a busy machine (allow it with an rtprio limit, e.g. "
+                "'<user> - rtprio %d' in /etc/security/limits.conf, or pass "
+                "--realtime_priority=0 to not ask)",
+                self.priority,
+                reason,
+                self.priority,
+            )
+        return self.granted
+
+    def leave(self) -> None:
+        """Give the thread back its previous policy (idempotent)."""
+        tid, self._tid = self._tid, None
+        saved, self._saved = self._saved, None
+        self.granted = False
+        if tid is None or saved is None:
+            return
+        try:
+            os.sched_setscheduler(tid, saved[0], os.sched_param(saved[1]))
+        except OSError as e:  # the thread ended meanwhile: nothing to restore
+            logger.debug("could not restore the scheduling of thread %d: %s", tid, e)
+
+    def describe(self) -> str:
+        """``SCHED_FIFO <priority>``, ``normal`` or ``normal (SCHED_FIFO <p> <reason>)``."""
+        if self.granted:
+            return f"SCHED_FIFO {self.priority}"
+        if self.refused is not None:
+            return f"normal (SCHED_FIFO {self.priority} {self.refused})"
+        return "normal"
+
+
 class RealtimePhase:
     """Interpreter settings for a control phase: full collections only between phases, a
     short GIL switch interval and single-threaded native thread pools during them.
@@ -95,11 +189,16 @@ class RealtimePhase:
     threshold, sets the switch interval and limits the native thread pools to
     ``native_threads``; ``end()`` restores all three and collects what the phase left.
     Per-tick garbage is short-lived and is still freed by the young generations during
-    the phase.
+    the phase. With ``rt_priority`` > 0, ``begin()`` also moves the calling thread to
+    ``SCHED_FIFO`` at that priority where permitted (:class:`ControlThreadScheduling`) and
+    ``end()`` moves it back.
     """
 
     def __init__(
-        self, switch_interval_s: float = SWITCH_INTERVAL_S, native_threads: int = 1
+        self,
+        switch_interval_s: float = SWITCH_INTERVAL_S,
+        native_threads: int = 1,
+        rt_priority: int = 0,
     ) -> None:
         if not switch_interval_s > 0:
             raise ValueError(f"switch interval {switch_interval_s} s; expected > 0")
@@ -110,6 +209,7 @@ class RealtimePhase:
         self._saved: tuple[int, int, int] | None = None
         self._saved_interval = 0.0
         self._pools: threadpool_limits | None = None
+        self.scheduling = ControlThreadScheduling(rt_priority)
 
     @property
     def active(self) -> bool:
@@ -127,12 +227,14 @@ class RealtimePhase:
         self._saved_interval = sys.getswitchinterval()
         sys.setswitchinterval(self.switch_interval_s)
         self._pools = threadpool_limits(limits=self.native_threads)
+        self.scheduling.enter()
 
     def end(self) -> None:
         """Restore the thresholds and collect the phase's leftovers (idempotent)."""
         saved, self._saved = self._saved, None
         if saved is None:
             return
+        self.scheduling.leave()  # first: the collection below is not real-time work
         gc.set_threshold(*saved)
         sys.setswitchinterval(self._saved_interval)
         if self._pools is not None:

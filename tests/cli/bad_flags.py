@@ -67,6 +67,7 @@ BAD_FLAGS: tuple[BadFlag, ...] = (
     _record("--dataset.fps=0", "dataset.fps=0; expected an integer rate"),
     _record("--teleop.residual.force_gain=2", "--teleop.residual.force_gain is 2.0; expected"),
     _record("--robot.fps=60", "dataset.fps=30 but robot.fps=60; they must be equal"),
+    _record("--realtime_priority=120", "realtime_priority=120; expected a SCHED_FIFO priority"),
     _record(
         "--dataset.num_episode=2",
         "unknown flag --dataset.num_episode; did you mean --dataset.num_episodes?",

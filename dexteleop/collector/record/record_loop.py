@@ -42,7 +42,7 @@ from dexteleop.datasets.episode_writer import EpisodeWriter, SavedEpisode
 from dexteleop.datasets.teleop_step import TeleopStep
 from dexteleop.errors import RecordingError
 from dexteleop.models.bimanual_constants import FORCE_KEYS, JOINT_KEYS
-from dexteleop.realtime_priority import HELPER_NICE, RealtimePhase
+from dexteleop.realtime_priority import CONTROL_RT_PRIORITY, HELPER_NICE, RealtimePhase
 from dexteleop.tasks.scripted_task_operator import show_scene
 
 logger = logging.getLogger(__name__)
@@ -67,6 +67,8 @@ class PhaseResult:
     # One record per drop: tick index, time into the phase [s], slots skipped, how late the
     # tick ended [ms] and its duration and stages [ms] (where the drops come from).
     drop_events: list[dict[str, Any]] = field(default_factory=list)
+    # The control thread's scheduling during the phase (``SCHED_FIFO 10``, ``normal (...)``).
+    scheduling: str = "normal"
 
     @property
     def loop_hz(self) -> float:
@@ -113,6 +115,8 @@ class RecordLoop:
             interval is 1 ms, and full garbage collections wait for the end of a phase
             (:mod:`dexteleop.realtime_priority`).
         helper_nice: the helpers' nice increment with ``realtime`` (0: same priority).
+        rt_priority: with ``realtime``, the control thread's ``SCHED_FIFO`` priority during
+            each phase where the user may (0: normal scheduling; refused: normal, said once).
     """
 
     def __init__(
@@ -135,6 +139,7 @@ class RecordLoop:
         async_images: bool = True,
         realtime: bool = True,
         helper_nice: int = HELPER_NICE,
+        rt_priority: int = CONTROL_RT_PRIORITY,
     ) -> None:
         self.robot = robot
         self.teleop = teleop
@@ -164,7 +169,9 @@ class RecordLoop:
         if helper_nice < 0:
             raise RecordingError(f"helper_nice is {helper_nice}; expected >= 0")
         self.helper_nice = helper_nice if realtime else 0
-        self._rt_phase = RealtimePhase()
+        if not 0 <= rt_priority <= 99:
+            raise RecordingError(f"rt_priority is {rt_priority}; expected 0 (off) or 1-99")
+        self._rt_phase = RealtimePhase(rt_priority=rt_priority if realtime else 0)
 
     # ------------------------------------------------------------- pipeline
     def start(self) -> None:
@@ -261,6 +268,7 @@ class RecordLoop:
                         "dropped_frames": result.dropped,
                         "peak_force_n": round(result.peak_force, 4),
                         "loop_hz": round(result.loop_hz, 3),
+                        "control_scheduling": result.scheduling,
                     }
                     if result.faults:
                         # Marked: the operator sees which episodes had a fault-paused span.
@@ -344,6 +352,7 @@ class RecordLoop:
         self.start()
         if self.realtime:
             self._rt_phase.begin()
+        res.scheduling = self._rt_phase.scheduling.describe()
         try:
             self._run_ticks(res, status, record, n_ticks, quality)
         finally:

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from dexteleop.errors import ConfigError
+from dexteleop.realtime_priority import CONTROL_RT_PRIORITY
 
 DISPLAY_MODES = ("auto", "spawn", "serve", "connect")
 
@@ -69,12 +70,16 @@ class RecordOptions:
             raw RGB (about 0.9 MB per 640x480 image).
         async_cameras: render the simulated cameras in a worker process off the control path
             (false: render inside the control tick, as stock ``lerobot-record`` does).
-        realtime: keep the control tick on time: the render worker, frame sink and
-            encoder threads run at a lower priority (nice +5) than the control thread, the
-            GIL switch interval is 1 ms, and full garbage collections wait for the end of
-            each episode.
+        realtime: keep the control tick on time: the control thread runs real-time
+            (``realtime_priority``) where permitted, the render worker, frame sink and
+            encoder threads run at a lower priority (nice +5), the GIL switch interval is
+            1 ms, and full garbage collections wait for the end of each episode.
         helper_nice: with ``realtime``, the nice increment of the render worker, frame sink
             and encoders (0: the control thread's priority).
+        realtime_priority: with ``realtime``, the control thread's real-time (``SCHED_FIFO``)
+            priority during episodes and resets, 1-99, where the user may (root,
+            ``CAP_SYS_NICE`` or an ``rtprio`` limit; otherwise it runs at normal priority and
+            says so once); 0 asks for none.
         verbose: print the video encoder's own statistics (libx264 prints ~25 lines per
             stream and episode); otherwise FFmpeg logs only errors.
         keyboard: read keys (right/n next, left/r re-record, esc/q stop) when a TTY exists.
@@ -94,6 +99,7 @@ class RecordOptions:
     async_cameras: bool = True
     realtime: bool = True
     helper_nice: int = 5
+    realtime_priority: int = CONTROL_RT_PRIORITY
     verbose: bool = False
     keyboard: bool = True
     status_line: bool = True
@@ -103,6 +109,11 @@ class RecordOptions:
         if not 0 <= self.helper_nice <= 19:
             raise ConfigError(
                 f"helper_nice={self.helper_nice}; expected a nice increment in [0, 19]"
+            )
+        if not 0 <= self.realtime_priority <= 99:
+            raise ConfigError(
+                f"realtime_priority={self.realtime_priority}; expected a SCHED_FIFO priority "
+                "in [1, 99], or 0 for normal scheduling"
             )
         d = self.dataset
         if not 1 <= d.fps <= 1000:

@@ -182,6 +182,7 @@ def _record(
             async_images=cfg.async_cameras,
             realtime=cfg.realtime,
             helper_nice=cfg.helper_nice,
+            rt_priority=cfg.realtime_priority,
         )
         loop.on_saved = lambda saved: _announce(loop, saved, root)
         summary = loop.run()

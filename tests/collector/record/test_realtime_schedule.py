@@ -18,14 +18,32 @@ from dexteleop.collector.record.record_loop import RecordLoop
 from dexteleop.datasets.teleop_step import TeleopStep
 from dexteleop.models.bimanual_constants import FORCE_KEYS, JOINT_KEYS
 from dexteleop.realtime_priority import (
+    CONTROL_RT_PRIORITY,
     HELPER_NICE,
     SWITCH_INTERVAL_S,
+    ControlThreadScheduling,
     RealtimePhase,
     lower_thread_priority,
 )
 
 FPS = 30
 P = 1.0 / FPS
+
+
+def _policy(tid: int = 0) -> tuple[int, int]:
+    """(policy without the reset-on-fork flag, priority) of a thread (0: the caller)."""
+    if not hasattr(os, "sched_getscheduler"):
+        return (0, 0)
+    flag = getattr(os, "SCHED_RESET_ON_FORK", 0)
+    return (os.sched_getscheduler(tid) & ~flag, os.sched_getparam(tid).sched_priority)
+
+
+def _fifo_permitted() -> bool:
+    probe = ControlThreadScheduling(1)
+    try:
+        return probe.enter()
+    finally:
+        probe.leave()
 
 
 class _Clock:
@@ -47,6 +65,7 @@ class _Robot:
         self.gc_thresholds: list[tuple[int, int, int]] = []
         self.frozen: list[int] = []
         self.switch: list[float] = []
+        self.policies: list[tuple[int, int]] = []  # the control thread's, per tick
 
     def get_observation(self) -> dict[str, float]:
         self.gc_thresholds.append(gc.get_threshold())
@@ -55,6 +74,7 @@ class _Robot:
         return dict.fromkeys(list(JOINT_KEYS) + list(FORCE_KEYS), 0.0)
 
     def send_action(self, action: dict[str, float]) -> dict[str, float]:
+        self.policies.append(_policy())
         self.clock.t += self.durations.get(self.n, self.default)
         self.n += 1
         return action
@@ -209,3 +229,78 @@ def test_helper_nice_out_of_range_is_refused(tmp_path) -> None:
     ds = RecordDatasetConfig(repo_id="local/x", root=tmp_path / "ds", single_task="t")
     with pytest.raises(ConfigError, match="helper_nice=-1"):
         DexTeleopRecordConfig(dataset=ds, helper_nice=-1)
+
+
+FIFO = getattr(os, "SCHED_FIFO", -1)
+needs_fifo = pytest.mark.skipif(
+    not _fifo_permitted(), reason="SCHED_FIFO is not permitted to this user or platform"
+)
+
+
+@needs_fifo
+def test_the_control_thread_runs_real_time_during_a_phase_and_normal_after() -> None:
+    before = _policy()
+    res, robot = _phase({})
+    assert robot.policies and all(p == (FIFO, CONTROL_RT_PRIORITY) for p in robot.policies)
+    assert res.scheduling == f"SCHED_FIFO {CONTROL_RT_PRIORITY}"
+    assert _policy() == before  # the save and the collection after a phase are not real-time
+    res, robot = _phase({}, rt_priority=0)
+    assert all(p == before for p in robot.policies) and res.scheduling == "normal"
+    res, robot = _phase({}, realtime=False)
+    assert all(p == before for p in robot.policies) and res.scheduling == "normal"
+
+
+@needs_fifo
+def test_only_the_calling_thread_is_raised_and_its_children_do_not_inherit() -> None:
+    sched = ControlThreadScheduling(CONTROL_RT_PRIORITY)
+    other = threading.Thread(target=threading.Event().wait, args=(2.0,), daemon=True)
+    other.start()
+    seen: dict[str, tuple[int, int]] = {}
+    assert sched.enter() and sched.granted
+    try:
+        assert _policy() == (FIFO, CONTROL_RT_PRIORITY)
+        assert other.native_id is not None and _policy(other.native_id)[0] != FIFO
+        # A thread started now (an encoder, a viewer thread) runs at normal priority.
+        child = threading.Thread(target=lambda: seen.setdefault("child", _policy()))
+        child.start()
+        child.join()
+    finally:
+        sched.leave()
+    assert seen["child"][0] != FIFO
+    assert _policy()[0] != FIFO and not sched.granted
+
+
+def test_a_refused_real_time_priority_runs_normal_and_says_why_once(monkeypatch, caplog) -> None:
+    if not hasattr(os, "sched_setscheduler"):
+        pytest.skip("no sched_setscheduler on this platform")
+
+    def refuse(*args: object) -> None:
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "sched_setscheduler", refuse)
+    before = _policy()
+    phase = RealtimePhase(rt_priority=CONTROL_RT_PRIORITY)
+    with caplog.at_level("WARNING", logger="dexteleop.realtime_priority"):
+        for _ in range(2):
+            phase.begin()
+            assert phase.active and _policy() == before
+            phase.end()
+    text = phase.scheduling.describe()
+    refused = "not permitted (Operation not permitted)"
+    assert text == f"normal (SCHED_FIFO {CONTROL_RT_PRIORITY} {refused})"
+    warnings = [r.getMessage() for r in caplog.records]
+    assert len(warnings) == 1 and "rtprio" in warnings[0] and "--realtime_priority=0" in warnings[0]
+
+
+def test_realtime_priority_out_of_range_is_refused(tmp_path) -> None:
+    from dexteleop.collector.record.record_config import (
+        DexTeleopRecordConfig,
+        RecordDatasetConfig,
+    )
+    from dexteleop.errors import ConfigError
+
+    ds = RecordDatasetConfig(repo_id="local/x", root=tmp_path / "ds", single_task="t")
+    with pytest.raises(ConfigError, match=r"realtime_priority=120; expected .* \[1, 99\]"):
+        DexTeleopRecordConfig(dataset=ds, realtime_priority=120)
+    with pytest.raises(ValueError, match="-1"):
+        ControlThreadScheduling(-1)

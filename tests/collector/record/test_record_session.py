@@ -57,7 +57,12 @@ def test_session_with_gesture_rerecord(tmp_path):
         (item["action"] - item["teleop.q_tele"]).numpy(), item["teleop.dq"].numpy(), atol=1e-6
     )
     assert float(item["teleop.latency"]) == pytest.approx(0.012)
-    assert [r["mcap"] for r in read_episode_records(root)] == [
+    records = read_episode_records(root)
+    # Each episode says how its control thread was scheduled (the loop's own record of it).
+    assert [r["extra"]["control_scheduling"] for r in records] == [
+        e.scheduling for e in summary.episodes if e is not summary.episodes[0]
+    ]
+    assert [r["mcap"] for r in records] == [
         "raw/episode_000000.mcap",
         "raw/episode_000001.mcap",
     ]
