@@ -251,6 +251,13 @@ class QuestServer:
             cert, key = ensure_certificate(self.config.cert_dir)
             ctx = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
             ctx.load_cert_chain(cert, key)
+            # No TLS 1.3 session tickets: they arrive after the handshake, while a threaded
+            # client (websockets' sync client: a reader thread beside the writer) sends its
+            # upgrade request, and that exchange was then lost in 5 of 550 connections on a
+            # busy 2-core machine (0 of 800 without tickets; an asyncio client, which never
+            # reads and writes at once, 0 of 800 either way). A page connects once, so
+            # resumption saves nothing.
+            ctx.num_tickets = 0
             s = await serve(
                 self._handler,
                 self.config.host,

@@ -119,3 +119,21 @@ def test_https_with_the_kept_self_signed_certificate(source, tmp_path, frames):
         ws_client.connect(url.replace(source.token, "x"), ssl=ctx, open_timeout=5)
     assert e.value.response.status_code == 403
     assert any(u.startswith("https://") and source.token in u for u in source.server.urls())
+
+
+def test_https_sends_no_session_tickets(source, tmp_path):
+    # TLS 1.3 tickets arrive after the handshake, racing a threaded client's first request.
+    import socket
+
+    cert, _ = ensure_certificate(tmp_path)
+    ctx = ssl.create_default_context(cafile=str(cert))
+    ctx.check_hostname = False
+    ctx.minimum_version = ssl.TLSVersion.TLSv1_3
+    raw = socket.create_connection(("127.0.0.1", source.server.https_port), timeout=30)
+    with ctx.wrap_socket(raw) as tls:
+        tls.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
+        reply = b""
+        while chunk := tls.recv(65536):  # reads past anything sent after the handshake
+            reply += chunk
+        assert reply.startswith(b"HTTP/1.1 200") and tls.version() == "TLSv1.3"
+        assert tls.session is not None and not tls.session.has_ticket
