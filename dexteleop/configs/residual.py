@@ -60,6 +60,16 @@ class ResidualConfig:
             grasp slips the operator's closing intent passes through.
         load_floor: the floor also covers an equal share of the estimated load carried by
             friction alone (``dexteleop`` with ``balance_targets="load"``).
+        tangential_stiffness_ratio: the QP's force model at a sticking contact, tangential
+            over normal contact stiffness ``k_t / k_n``, in (0, 1]: 1 (default) is the
+            isotropic ``K_i I``; 2/3 is Mindlin's ratio ``2(1 - nu) / (2 - nu)`` for an
+            incompressible elastomer pad (``nu = 0.5``). Below 1 needs ``friction_cones``
+            (the pad normal splits a contact's displacement).
+        sliding_friction: the balance rows' force model at a contact at its estimated
+            friction (sliding): its tangential force follows its normal force,
+            ``df_t = mu_hat df_n`` along the slip, and its tangential displacement changes
+            nothing, so the balance term sees that pressing harder is what raises the
+            friction that carries the load. Needs ``friction_cones``.
         stiffness_model: how the contact stiffness ``K_i`` of each fingertip is obtained, one
             of :data:`STIFFNESS_MODELS`: ``"servo"`` (default) from the position-servo gains
             and the contact Jacobian in series with the pad (``ContactStiffness``),
@@ -156,6 +166,8 @@ class ResidualConfig:
     f_hard: float = 15.0
     cone_pass_through: bool = True
     load_floor: bool = True
+    tangential_stiffness_ratio: float = 1.0
+    sliding_friction: bool = False
     stiffness_model: str = "servo"
     stiffness: float = 800.0
     pad_stiffness: float = 2.5e4
@@ -297,6 +309,14 @@ class ResidualConfig:
             raise ConfigError(
                 f"grip_safety_margin is {self.grip_safety_margin}; expected a fraction in [0, 1)"
             )
+        rho = self.tangential_stiffness_ratio
+        if not (math.isfinite(rho) and 0.0 < rho <= 1.0):
+            raise ConfigError(f"tangential_stiffness_ratio is {rho}; expected k_t / k_n in (0, 1]")
+        if (rho != 1.0 or self.sliding_friction) and not self.friction_cones:
+            raise ConfigError(
+                f"tangential_stiffness_ratio={rho}, sliding_friction={self.sliding_friction} "
+                "need friction_cones=True (the pad normal splits a contact's displacement)"
+            )
         if not (math.isfinite(self.f_hard) and self.f_hard >= self.f_max):
             raise ConfigError(
                 f"f_hard is {self.f_hard} N; expected a finite limit >= f_max ({self.f_max} N)"
@@ -336,6 +356,11 @@ PAPER = ResidualConfig(
     friction_cones=False,
 )
 
+# Tangential over normal stiffness of an elastic contact, 2(1 - nu) / (2 - nu) (Mindlin,
+# J. Appl. Mech. 1949; Johnson, Contact Mechanics, 1985, sec. 7.2), at nu = 0.5 (rubber-like,
+# incompressible pads).
+MINDLIN_RATIO = 2.0 / 3.0
+
 RESIDUAL_PRESETS: dict[str, ResidualConfig] = {
     "dexteleop": ResidualConfig(),
     "force_tracking": ResidualConfig(method="force_tracking"),
@@ -362,6 +387,17 @@ RESIDUAL_PRESETS: dict[str, ResidualConfig] = {
     ),
     "dexteleop_cones_no_load_floor": ResidualConfig(friction_cones=True, load_floor=False),
     "dexteleop_cones_no_pass_through": ResidualConfig(friction_cones=True, cone_pass_through=False),
+    # The tangential force model on the cones (docs/method.md), and its elements one off each.
+    "dexteleop_cones_tangential": ResidualConfig(
+        friction_cones=True, tangential_stiffness_ratio=MINDLIN_RATIO, sliding_friction=True
+    ),
+    "force_tracking_cones_tangential": ResidualConfig(
+        method="force_tracking", friction_cones=True, tangential_stiffness_ratio=MINDLIN_RATIO
+    ),
+    "dexteleop_cones_tangential_no_sliding": ResidualConfig(
+        friction_cones=True, tangential_stiffness_ratio=MINDLIN_RATIO
+    ),
+    "dexteleop_cones_sliding": ResidualConfig(friction_cones=True, sliding_friction=True),
 }
 
 

@@ -230,6 +230,12 @@ class ConeWindow(NamedTuple):
         upper: (10,) window ceiling [N].
         at_limit: (10,) the contact is at its cone limit, within the margin (diagnostic:
             its floor is at or above its present force).
+        cone: (10,) the window acts on the pad-normal force (``directions`` is the pad's
+            inward normal); False: on the magnitude along the force.
+        tangents: (10, 3) unit direction of the tangential force on the fingertip (zero
+            where none or not ``cone``).
+        friction: (10,) the friction estimate ``mu_hat`` of each contact (0: none).
+        sliding: (10,) a ``cone`` contact at or beyond its estimated friction.
     """
 
     directions: NDArray[np.float64]
@@ -237,6 +243,10 @@ class ConeWindow(NamedTuple):
     lower: NDArray[np.float64]
     upper: NDArray[np.float64]
     at_limit: NDArray[np.bool_]
+    cone: NDArray[np.bool_]
+    tangents: NDArray[np.float64]
+    friction: NDArray[np.float64]
+    sliding: NDArray[np.bool_]
 
 
 def load_floor(
@@ -292,7 +302,20 @@ def cone_window(
     upper = np.maximum(cfg.f_max, lower)
     directions = np.where(cone[:, None], cones.inward_normals, cones.force_directions)
     pressing = np.where(cone, cones.normal_force, cones.magnitudes)
-    return ConeWindow(directions, pressing, lower, upper, at_limit)
+    # The force on the fingertip is f_n n + |f_t| t (n inward): t from what is left of f.
+    f_t = (
+        cones.magnitudes[:, None] * cones.force_directions
+        - cones.normal_force[:, None] * cones.inward_normals
+    )
+    norm_t = np.linalg.norm(f_t, axis=1)
+    has_t = cone & (norm_t > 1e-9)
+    tangents = np.where(has_t[:, None], f_t / np.where(has_t, norm_t, 1.0)[:, None], 0.0)
+    mu_c = np.broadcast_to(np.asarray(mu, dtype=float), (NUM_FINGERTIPS,))
+    # At or past the estimate: the largest ratio the grasp has needed is where it slips.
+    sliding = has_t & (cones.ratio >= mu_c)
+    return ConeWindow(
+        directions, pressing, lower, upper, at_limit, cone, tangents, mu_c.copy(), sliding
+    )
 
 
 def pass_operator_closing(
@@ -320,5 +343,9 @@ def magnitude_window(config: ResidualConfig, contact: ContactEstimate) -> ConeWi
         contact.magnitudes,
         np.full(NUM_FINGERTIPS, config.f_min),
         np.full(NUM_FINGERTIPS, config.f_max),
+        np.zeros(NUM_FINGERTIPS, dtype=bool),
+        np.zeros(NUM_FINGERTIPS, dtype=bool),
+        np.zeros((NUM_FINGERTIPS, 3)),
+        np.zeros(NUM_FINGERTIPS),
         np.zeros(NUM_FINGERTIPS, dtype=bool),
     )

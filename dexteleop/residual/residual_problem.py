@@ -214,6 +214,10 @@ class _ContactLinearisation(NamedTuple):
         Jc: (10, 3) fingertip displacement of the applied residual [m].
         fhat: (10,) force magnitude the operator's command alone would produce [N].
         x_c: (10,) the applied residual's displacement along ``n_i`` [m].
+        P_row: (a, 3, 3) force change per ``K_i`` and fingertip displacement of the
+            force-tracking rows, or None: isotropic (``K_i I``).
+        P_bal: (a, 3, 3) the same for the balance rows (a sliding contact's friction
+            follows its normal force there), or None: isotropic.
     """
 
     act: NDArray[np.intp]
@@ -224,6 +228,41 @@ class _ContactLinearisation(NamedTuple):
     Jc: NDArray[np.float64]
     fhat: NDArray[np.float64]
     x_c: NDArray[np.float64]
+    P_row: NDArray[np.float64] | None = None
+    P_bal: NDArray[np.float64] | None = None
+
+
+def contact_force_maps(
+    normals: NDArray[np.float64],
+    window: ConeWindow,
+    ratio: float,
+    sliding_friction: bool,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Per contact, ``P`` with ``df = -K_i P dx`` for a fingertip displacement ``dx``:
+    ``(P_row, P_bal)``, each (k, 3, 3), for ``k`` contacts (rows of ``normals`` and of the
+    window's per-contact arrays).
+
+    A sticking pad contact (``window.cone``) is ``n n^T + ratio (I - n n^T)``: normal
+    stiffness ``K_i``, tangential ``ratio K_i``. For the balance rows a sliding one
+    (``window.sliding`` with ``sliding_friction``) carries ``mu_hat`` times its normal
+    force along its slip direction ``t`` whatever it slides by: ``(n + mu_hat t) n^T``, so
+    pressing is what raises the friction that carries the load. The force-tracking rows
+    keep the sticking map there: freeing a sliding pad's tangential motion in them let it
+    wander (development, ``studies/residual_cones``). A contact without a pad split keeps
+    ``I``.
+    """
+    k = normals.shape[0]
+    eye = np.broadcast_to(np.eye(3), (k, 3, 3))
+    nn = normals[:, :, None] * normals[:, None, :]
+    stick = nn + ratio * (eye - nn) if ratio != 1.0 else eye
+    cone = window.cone[:, None, None]
+    P_row = np.where(cone, stick, eye)
+    P_bal = P_row.copy()
+    if sliding_friction:
+        slide = window.sliding[:, None, None]
+        follow = nn + (window.friction[:, None] * window.tangents)[:, :, None] * normals[:, None, :]
+        P_bal = np.where(slide, follow, P_bal)
+    return P_row, P_bal
 
 
 class ResidualProblem:
@@ -358,7 +397,21 @@ class ResidualProblem:
         fhat[active] = np.einsum("ij,ij->i", normals[active], f_pred[active])
         # Opening already applied along n_i [m].
         x_c = np.einsum("ij,ij->i", normals, Jc)
-        return _ContactLinearisation(act, normals, J_act, normal_rows, K, Jc, fhat, x_c)
+        P_row = P_bal = None
+        if cfg.tangential_stiffness_ratio != 1.0 or cfg.sliding_friction:
+            w = window
+            sub = w._replace(
+                cone=w.cone[act],
+                tangents=w.tangents[act],
+                friction=w.friction[act],
+                sliding=w.sliding[act],
+            )
+            P_row, P_bal = contact_force_maps(
+                normals[act], sub, cfg.tangential_stiffness_ratio, cfg.sliding_friction
+            )
+        return _ContactLinearisation(
+            act, normals, J_act, normal_rows, K, Jc, fhat, x_c, P_row, P_bal
+        )
 
     def _force_steps(
         self, contact: ContactEstimate, lin: _ContactLinearisation, window: ConeWindow
@@ -413,10 +466,14 @@ class ResidualProblem:
         targets: list[NDArray[np.float64]] = []
         if cfg.lambda_f > 0.0 and act.size:
             sw = np.sqrt(cfg.lambda_f * contact.weights[act])
+            Jc = lin.Jc[act]
+            if lin.P_row is not None:
+                # Rows in force per K_i: a tangential displacement costs ratio^2 of a normal
+                # one at a sticking contact and nothing at a sliding one.
+                J = lin.P_row @ J
+                Jc = np.einsum("aij,aj->ai", lin.P_row, Jc)
             rows.append((-sw[:, None, None] * J).reshape(3 * act.size, J.shape[2]))
-            targets.append(
-                (sw[:, None] * (lin.Jc[act] + step[act, None] * lin.normals[act])).ravel()
-            )
+            targets.append((sw[:, None] * (Jc + step[act, None] * lin.normals[act])).ravel())
         return rows, targets
 
     def _load_targets(
@@ -472,16 +529,21 @@ class ResidualProblem:
         skew = _skew_stack(contact.lever_arms[idx])
         row_of = np.cumsum(contact.active) - 1  # fingertip -> its row in J
         J_g = J[row_of[idx]]
-        Jc = lin.Jc
+        Jc_g = lin.Jc[idx]
+        if lin.P_bal is not None:
+            # Each contact's force change per displacement through its own force map.
+            P = lin.P_bal[row_of[idx]]
+            J_g = P @ J_g
+            Jc_g = np.einsum("aij,aj->ai", P, Jc_g)
         out = []
         if cfg.lambda_fb > 0.0 and has_F:
             A_F = -np.einsum("i,ijk->jk", wk / Kf, J_g)
-            A_Fc = -np.einsum("i,ij->j", wk / Kf, Jc[idx])
+            A_Fc = -np.einsum("i,ij->j", wk / Kf, Jc_g)
             s = np.sqrt(cfg.lambda_fb)
             out.append((s * A_F, s * (alpha * rF[gi] / Kf - A_Fc)))
         if cfg.lambda_tb > 0.0 and has_T:
             A_tau = -np.einsum("i,ijl,ilk->jk", wk / Kt, skew, J_g)
-            A_tauc = -np.einsum("i,ijl,il->j", wk / Kt, skew, Jc[idx])
+            A_tauc = -np.einsum("i,ijl,il->j", wk / Kt, skew, Jc_g)
             s = np.sqrt(cfg.lambda_tb)
             out.append((s * A_tau, s * (alpha * rT[gi] / Kt - A_tauc)))
         return out

@@ -266,3 +266,22 @@ def test_bad_fingertip_frames_are_refused_and_missing_ones_fall_back():
     out = res.compute(Q_MID, Q_MID, f, pts, J, nan_frames)
     assert out.cones is None and np.isfinite(out.q_final).all()  # the magnitude window
     assert out.problem.window.lower[THUMB] == 2.5
+
+
+def test_cone_window_gives_the_slip_direction_and_which_contacts_slide():
+    """The tangential model's inputs: ``t`` is the tangential force's direction, and a pad
+    at or past the estimated friction slides (one below it sticks)."""
+    local, n_out = _side_point()
+    R, p = _frames_with_contact_at(local)
+    t = np.cross(n_out, [0.0, 0.0, 1.0])
+    t /= np.linalg.norm(t)
+    cfg = ResidualConfig(friction_cones=True, friction_estimate=False, friction_prior=0.5)
+    for tangential, slides in ((2.0, True), (1.5, False)):  # ratio 0.5 = mu_hat, then 0.375
+        contact = _contact(-4.0 * n_out + tangential * t)
+        cones = split_cones(contact, PADS.normals(R, PADS.local_points(R, p, contact.points)))
+        est = FrictionEstimator(cfg, contact.groups).update(contact, cones)
+        win = cone_window(cfg, cones, est)
+        assert win.cone[THUMB] and win.sliding[THUMB] == slides
+        np.testing.assert_allclose(win.tangents[THUMB], t, atol=1e-9)
+        assert win.friction[THUMB] == pytest.approx(0.5)
+        assert not win.sliding[[i for i in range(10) if i != THUMB]].any()
