@@ -28,7 +28,14 @@ from dexteleop.evaluation.replay_runner import ReplayRunner, TrialSpec
 from dexteleop.residual.tactile_residual import TactileResidual
 
 REPO = Path(__file__).resolve().parents[1]
-PRESETS = ("dexteleop", "dexteleop_cones", "force_tracking", "force_tracking_cones")
+PRESETS = (
+    "dexteleop",
+    "dexteleop_cones",
+    "dexteleop_cones_sliding",
+    "dexteleop_cones_tangential",
+    "force_tracking",
+    "force_tracking_cones",
+)
 
 
 class _Recording(TactileResidual):
