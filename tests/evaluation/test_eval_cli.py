@@ -56,7 +56,9 @@ def test_tiny_run_writes_every_output(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_an_interrupted_run_resumes_without_losing_or_repeating_trials(tmp_path: Path) -> None:
     out = tmp_path / "eval"
-    args = _args(out, "--trials=5", "--workers=1", "--plots=false")
+    # 60 trials of ~0.2 s: with 10 the run once ended before the interrupt reached it.
+    n = 60
+    args = _args(out, f"--trials={n // 2}", "--workers=1", "--plots=false")
     proc = CliProcess("dexteleop.cli.eval", args)
     csv_path = out / "results.csv"
     try:
@@ -73,14 +75,14 @@ def test_an_interrupted_run_resumes_without_losing_or_repeating_trials(tmp_path:
     assert done.returncode == 130, log
     assert "--resume" in log
     before = _rows(out)
-    assert 2 <= len(before) < 10
+    assert 2 <= len(before) < n
     # Without --resume the results are protected; with other parameters resume is refused.
     assert _exit_code(args) == 2
     assert _exit_code([*args, "--resume=true", "--overrides=[f_min=3.0]"]) == 2
     assert main([*args, "--resume=true"]) == 0
     after = _rows(out)
     keys = [(r["method"], r["trial"]) for r in after]
-    assert len(after) == 10 and len(set(keys)) == 10
+    assert len(after) == n and len(set(keys)) == n
     assert after[: len(before)] == before  # earlier trials kept as written
 
 
