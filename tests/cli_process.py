@@ -82,6 +82,9 @@ def _child(
         os.close(opened)
     sys.stdout = open(1, "w", buffering=1, closefd=False)  # noqa: SIM115
     sys.stderr = open(2, "w", buffering=1, closefd=False)  # noqa: SIM115
+    # Ctrl-C as in a terminal: a shell that starts the test run in the background sets
+    # SIGINT to "ignore", and every process below it inherits that.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     if file_size_limit is not None:
         resource.setrlimit(resource.RLIMIT_FSIZE, (file_size_limit, file_size_limit))
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write past the limit fails (EFBIG)
