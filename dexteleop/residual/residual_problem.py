@@ -399,16 +399,10 @@ class ResidualProblem:
         x_c = np.einsum("ij,ij->i", normals, Jc)
         P_row = P_bal = None
         if cfg.tangential_stiffness_ratio != 1.0 or cfg.sliding_friction:
-            w = window
-            sub = w._replace(
-                cone=w.cone[act],
-                tangents=w.tangents[act],
-                friction=w.friction[act],
-                sliding=w.sliding[act],
-            )
             P_row, P_bal = contact_force_maps(
-                normals[act], sub, cfg.tangential_stiffness_ratio, cfg.sliding_friction
+                normals, window, cfg.tangential_stiffness_ratio, cfg.sliding_friction
             )
+            P_row, P_bal = P_row[act], P_bal[act]
         return _ContactLinearisation(
             act, normals, J_act, normal_rows, K, Jc, fhat, x_c, P_row, P_bal
         )
