@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 # command subprocess otherwise compiles the project again.
 unexport PYTHONDONTWRITEBYTECODE
 
-.PHONY: setup demo sim-demo test coverage lint bench mutation
+.PHONY: setup demo sim-demo policy-demo test coverage lint bench mutation
 
 setup:
 	bash scripts/bootstrap.sh
@@ -27,6 +27,25 @@ demo: setup
 
 sim-demo: setup
 	$(PY) -m dexteleop.cli.sim_demo --seconds=4 --output=outputs/sim_demo.rrd
+
+# Imitation learning at a small scale (docs/policies.md): collect 30 scripted Ball Assembly
+# demonstrations, train a low-dimensional diffusion policy (joints, tactile, ball pose) and
+# roll it out on 10 held-out trials; prints the stage table. Replaced on every run.
+POLICY_DEMO := outputs/policy_demo
+policy-demo: setup
+	rm -rf $(POLICY_DEMO)
+	$(PY) -m dexteleop.cli.collect --task=ball_assembly --num_demonstrations=30 \
+	  --operator_scale=0 --scene_seed=100 --cameras='{}' \
+	  --repo_id=local/policy_demo --root=$(POLICY_DEMO)/demos
+	$(PY) -m dexteleop.cli.train --preset=cpu_lowdim --steps=1500 --save_freq=1500 \
+	  --cameras=false --object_state=true --merged_dir=$(POLICY_DEMO)/derived \
+	  --dataset.repo_id=local/policy_demo --dataset.root=$(POLICY_DEMO)/demos \
+	  --output_dir=$(POLICY_DEMO)/train
+	$(PY) -m dexteleop.cli.rollout \
+	  --policy.path=$(POLICY_DEMO)/train/checkpoints/last/pretrained_model \
+	  --env.task=ball_assembly --env.cameras='{}' --env.trial_seed=9000 \
+	  --env.episode_length=750 --n_trials=10 \
+	  --dataset.repo_id=local/policy_demo_rollouts --dataset.root=$(POLICY_DEMO)/rollouts
 
 test: setup
 	bash scripts/system_deps.sh

@@ -39,8 +39,9 @@ def _train(cfg: DexTeleopTrainConfig) -> Path:
     return train(cfg)
 
 
-def main(argv: Sequence[str] | None = None) -> Path:
-    """Entry point of ``dexteleop-train``; returns the run's output folder."""
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``dexteleop-train``; 0 on success (the console script's exit status:
+    errors exit with 2)."""
     out = run_cli(
         "dexteleop-train",
         "dexteleop.policies.tactile_training:DexTeleopTrainConfig",
@@ -51,8 +52,8 @@ def main(argv: Sequence[str] | None = None) -> Path:
         prepare=_train_args,
     )
     print(f"dexteleop-train: checkpoints in {out / 'checkpoints'}")
-    return out
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -9,6 +9,10 @@ them first; any flag given on the command line replaces the preset's value for t
 - ``cpu_small``: the reduced-scale recipe of ``docs/policies.md`` (a small U-Net, 32x32
   images, 60 steps: minutes on a free CPU core).
 - ``cpu_tiny``: the test scale (a few steps, seconds on one CPU core).
+- ``cpu_lowdim``: the low-dimensional route on a CPU (with ``--cameras=false
+  --object_state=true``): a (64, 128, 256) U-Net (about 4 M parameters), batch 64, 5000
+  steps, DDIM sampling in 10 steps; about 0.2-0.35 s a step on one or two cores, so
+  20-30 minutes.
 
 Every preset uses MIN_MAX normalisation for the tactile environment state (LeRobot's
 diffusion defaults leave ``ENV`` features unnormalised, and forces are in newtons).
@@ -53,6 +57,25 @@ TRAIN_PRESETS: dict[str, tuple[str, ...]] = {
         "--steps=60",
         "--save_freq=60",
         "--log_freq=5",
+        "--num_workers=0",
+    ),
+    "cpu_lowdim": (
+        "--policy.device=cpu",
+        "--policy.n_obs_steps=2",
+        "--policy.horizon=16",
+        "--policy.n_action_steps=8",
+        "--policy.drop_n_last_frames=7",
+        "--policy.down_dims=[64,128,256]",
+        "--policy.diffusion_step_embed_dim=64",
+        "--policy.num_train_timesteps=100",
+        "--policy.noise_scheduler_type=DDIM",
+        "--policy.num_inference_steps=10",
+        "--policy.optimizer_lr=3e-4",
+        "--policy.scheduler_warmup_steps=200",
+        "--batch_size=64",
+        "--steps=5000",
+        "--save_freq=5000",
+        "--log_freq=250",
         "--num_workers=0",
     ),
     "cpu_tiny": (

@@ -11,6 +11,7 @@ key                                  shape      content
 ``observation.tactile.activation``   (10,)      contact activation weight [0, 1]
 ``observation.images.<camera>``      (H, W, 3)  camera video
 ``observation.tactile.deform.<tip>`` (240, 240, 3) fingertip deformation video (optional)
+``observation.sim.object_pose``      (7 n,)     task objects' poses (optional, simulation)
 ``action``                           (56,)      joint targets sent, ``q_final`` [rad]
 ``teleop.q_tele``                    (56,)      retargeted command before the residual [rad]
 ``teleop.dq``                        (56,)      tactile residual [rad]
@@ -50,6 +51,7 @@ ACTIVATION = "observation.tactile.activation"
 IMAGE_PREFIX = "observation.images."
 DEFORM_PREFIX = "observation.tactile.deform."
 DEFORM_IMAGE_KEYS: tuple[str, ...] = tuple(DEFORM_PREFIX + t for t in FINGERTIPS)
+OBJECT_POSE = "observation.sim.object_pose"
 ACTION = "action"
 Q_TELE = "teleop.q_tele"
 DQ = "teleop.dq"
@@ -79,18 +81,29 @@ class DatasetSchema:
     Args:
         cameras: camera name -> (height, width) [px], in the robot's camera order.
         tactile_images: the ten fingertip deformation maps as video streams.
+        object_pose_names: names of the ``observation.sim.object_pose`` dimensions
+            (``ball.pos_x`` ...), which are also their observation keys; empty: no object
+            poses (hardware, or ``robot.object_state=false``).
     """
 
     cameras: Mapping[str, tuple[int, int]]
     tactile_images: bool = False
+    object_pose_names: tuple[str, ...] = ()
 
     @classmethod
     def from_robot_config(cls, config: Any) -> DatasetSchema:
         """The schema for a ``DexTeleopBimanualConfig`` (``cameras``, ``tactile.images``)."""
         tactile = getattr(config, "tactile", None)
+        task = getattr(config, "task", None)
+        objects: tuple[str, ...] = ()
+        if getattr(config, "object_state", False) and task is not None:
+            from dexteleop.tasks.task_registry import object_pose_names
+
+            objects = object_pose_names(task)
         return cls(
             {name: (cam.height, cam.width) for name, cam in config.cameras.items()},
             tactile_images=bool(getattr(tactile, "images", False)),
+            object_pose_names=objects,
         )
 
     @classmethod
@@ -101,7 +114,12 @@ class DatasetSchema:
             for k, ft in features.items()
             if k.startswith(IMAGE_PREFIX)
         }
-        return cls(cams, tactile_images=any(k in features for k in DEFORM_IMAGE_KEYS))
+        pose = features.get(OBJECT_POSE)
+        return cls(
+            cams,
+            tactile_images=any(k in features for k in DEFORM_IMAGE_KEYS),
+            object_pose_names=tuple(pose["names"]) if pose is not None else (),
+        )
 
     @property
     def image_keys(self) -> dict[str, str]:
@@ -130,6 +148,8 @@ class DatasetSchema:
                     "shape": (*DEFORM_SHAPE, 3),
                     "names": ["height", "width", "channels"],
                 }
+        if self.object_pose_names:
+            feats[OBJECT_POSE] = _vector(self.object_pose_names)
         feats[ACTION] = _vector(JOINT_KEYS)
         feats[Q_TELE] = _vector(JOINT_KEYS)
         feats[DQ] = _vector(JOINT_KEYS)
@@ -156,7 +176,8 @@ class DatasetSchema:
             raise RecordingError(
                 f"dataset features do not match the recorder's: missing {missing}, "
                 f"unexpected {extra}, different shape or dtype {bad} "
-                "(resume with the same cameras, image sizes and robot.tactile.images)"
+                "(resume with the same cameras, image sizes, robot.tactile.images and "
+                "robot.object_state)"
             )
 
     def build_frame(
@@ -181,11 +202,13 @@ class DatasetSchema:
             if self.tactile_images:
                 for obs_key, key in zip(DEFORM_KEYS, DEFORM_IMAGE_KEYS, strict=True):
                     frame[key] = _grey_rgb(observation[obs_key])
+            if self.object_pose_names:
+                frame[OBJECT_POSE] = _gather(observation, self.object_pose_names)
         except KeyError as e:
             raise RecordingError(
                 f"observation lacks key {e.args[0]!r}; expected the robot's joint, tactile "
                 f"and camera keys (cameras {list(self.cameras)}, tactile images "
-                f"{self.tactile_images})"
+                f"{self.tactile_images}, object poses {len(self.object_pose_names) // 7})"
             ) from None
         frame[ACTION] = np.asarray(step.q_final, dtype=np.float32)
         frame[Q_TELE] = np.asarray(step.q_tele, dtype=np.float32)

@@ -213,6 +213,11 @@ class EpisodeWriter:
         encoder_threads: threads per video encoder (None: codec default).
         encoder_queue_maxsize: frames buffered per camera before the encoder drops frames.
         dataset_info: extra dataset-level fields for ``meta/dexteleop.json`` (force window...).
+        durable: commit every saved episode on its own (above: a kill loses at most the
+            episode in progress). ``False`` saves episodes as ``lerobot-record`` does, the
+            files finalized once by :meth:`close` (about 2 s less per episode, a kill loses
+            the session): for generated data that can be generated again
+            (``dexteleop-collect``'s shards).
     """
 
     def __init__(
@@ -231,8 +236,10 @@ class EpisodeWriter:
         encoder_threads: int | None = None,
         encoder_queue_maxsize: int = 90,
         dataset_info: dict[str, Any] | None = None,
+        durable: bool = True,
     ) -> None:
         self.repo_id = repo_id
+        self.durable = durable
         self.root = Path(root)
         self.schema = schema
         self.fps = fps
@@ -354,11 +361,14 @@ class EpisodeWriter:
             raise RecordingError("save_episode: the episode in progress has no frames")
         t0 = time.perf_counter()
         index = self.num_episodes
-        self._write_journal(index)
-        self.dataset.save_episode()
-        self.dataset.finalize()
-        (self.root / JOURNAL).unlink()  # commit point
-        shutil.rmtree(self.root / BACKUP_DIR, ignore_errors=True)
+        if self.durable:
+            self._write_journal(index)
+            self.dataset.save_episode()
+            self.dataset.finalize()
+            (self.root / JOURNAL).unlink()  # commit point
+            shutil.rmtree(self.root / BACKUP_DIR, ignore_errors=True)
+        else:
+            self.dataset.save_episode()
         if self._raw is not None:
             quality = (extra or {}).get("tracking_quality")
             if isinstance(quality, dict):
@@ -374,7 +384,8 @@ class EpisodeWriter:
             f.write(json.dumps(row) + "\n")
             f.flush()
             os.fsync(f.fileno())
-        self.dataset = self._reopen()
+        if self.durable:
+            self.dataset = self._reopen()
         record.save_time_s = time.perf_counter() - t0
         return record
 

@@ -56,3 +56,15 @@ def ffmpeg_log_level() -> int | None:
     """FFmpeg's current global log level (None when libavutil cannot be found)."""
     lib = _libavutil()
     return None if lib is None else int(lib.av_log_get_level())
+
+
+def quiet_libraries() -> None:
+    """Silence libx264's per-stream statistics and the Hugging Face datasets progress bars
+    LeRobot shows at every episode save."""
+    set_ffmpeg_log_level("error")
+    try:
+        import datasets  # LeRobot's dataset backend
+
+        datasets.disable_progress_bars()
+    except ImportError:
+        pass

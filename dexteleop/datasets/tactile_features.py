@@ -1,9 +1,11 @@
-"""The tactile features a policy sees: fingertip forces and contact activations as one vector.
+"""The low-dimensional features a policy sees besides the joints, as one vector.
 
-``observation.environment_state`` (40,) = ``observation.tactile.force`` (30, world [N])
-followed by ``observation.tactile.activation`` (10, [0, 1]): what LeRobot's diffusion
-policy conditions on besides the joints and the cameras. Built here (pure numpy) so that
-the training view (:mod:`dexteleop.policies.tactile_view`) and the LeRobot environment
+``observation.environment_state`` = ``observation.tactile.force`` (30, world [N]) and
+``observation.tactile.activation`` (10, [0, 1]) when tactile input is on, followed by
+``observation.sim.object_pose`` (7 per object, world [m] and quaternion; simulation-only
+privileged state) when object state is on: what LeRobot's diffusion policy conditions on
+besides the joints and the cameras. Built here (pure numpy) so that the training view
+(:mod:`dexteleop.policies.tactile_view`) and the LeRobot environment
 (:mod:`dexteleop.envs`) build it the same way, the environment without torch.
 
 Statistics. LeRobot's statistics are per dimension (min, max, mean, std, quantiles,
@@ -12,7 +14,8 @@ dataset already holds (computed by LeRobot when the episodes were saved, or aggr
 over datasets): :func:`tactile_stats` is exact, not an approximation. One deliberate
 change: a dimension whose range is empty (a fingertip that never touched anything in the
 training data, so ``min == max``) gets its range widened by the sensor scale
-(:data:`FORCE_SCALE_N` for forces, 1 for activations); otherwise LeRobot's MIN_MAX
+(:data:`FORCE_SCALE_N` for forces, 1 for activations, :data:`OBJECT_POSE_SCALE` for
+poses); otherwise LeRobot's MIN_MAX
 normalisation divides an unseen contact by ``eps`` (1e-8) and the conditioning explodes.
 """
 
@@ -24,7 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dexteleop.datasets.dataset_schema import ACTIVATION, ACTIVATION_NAMES, FORCE
+from dexteleop.datasets.dataset_schema import ACTIVATION, ACTIVATION_NAMES, FORCE, OBJECT_POSE
 from dexteleop.errors import ConfigError
 from dexteleop.models.bimanual_constants import FORCE_KEYS
 
@@ -39,8 +42,30 @@ FORCE_SCALE_N = 20.0
 """Range [N] given to a force dimension with no spread in the training data (the scale of
 the residual's default safe window, ``f_max``)."""
 ACTIVATION_SCALE = 1.0
-_SCALES = np.concatenate([np.full(len(FORCE_KEYS), FORCE_SCALE_N), np.ones(len(ACTIVATION_NAMES))])
+OBJECT_POSE_SCALE = 0.1
+"""Range given to an object-pose dimension with no spread in the training data ([m] for
+positions; a tenth of the unit quaternion's range)."""
+_SOURCE_SCALES = {
+    FORCE: FORCE_SCALE_N,
+    ACTIVATION: ACTIVATION_SCALE,
+    OBJECT_POSE: OBJECT_POSE_SCALE,
+}
 _MIN_RANGE = 1e-6
+
+
+def environment_sources(tactile: bool, object_state: bool) -> tuple[str, ...]:
+    """Dataset keys concatenated, in this order, into ``observation.environment_state``."""
+    return (TACTILE_SOURCES if tactile else ()) + ((OBJECT_POSE,) if object_state else ())
+
+
+def environment_vector(
+    force: Any, activation: Any, object_pose: Any, tactile: bool, object_state: bool
+) -> NDArray[np.float32]:
+    """``observation.environment_state`` for the given sources (see the module docstring)."""
+    parts = [tactile_vector(force, activation)] if tactile else []
+    if object_state:
+        parts.append(np.asarray(object_pose, dtype=np.float32).reshape(-1))
+    return np.concatenate(parts) if parts else np.zeros(0, np.float32)
 
 
 def tactile_vector(force: Any, activation: Any) -> NDArray[np.float32]:
@@ -56,15 +81,24 @@ def tactile_vector(force: Any, activation: Any) -> NDArray[np.float32]:
 
 
 def tactile_stats(stats: Mapping[str, Mapping[str, Any]]) -> dict[str, NDArray[np.float64]]:
+    """Statistics of the tactile-only ``observation.environment_state``."""
+    return environment_state_stats(stats, TACTILE_SOURCES)
+
+
+def environment_state_stats(
+    stats: Mapping[str, Mapping[str, Any]], sources: tuple[str, ...]
+) -> dict[str, NDArray[np.float64]]:
     """Per-dimension statistics of ``observation.environment_state`` from the dataset's
     statistics of its source keys (see the module docstring for the widened ranges)."""
-    missing = [k for k in TACTILE_SOURCES if k not in stats]
+    missing = [k for k in sources if k not in stats]
     if missing:
         raise ConfigError(
             f"dataset statistics lack {missing}; expected a dexteleop dataset with "
-            f"{list(TACTILE_SOURCES)} (see docs/dataset.md), or train with --tactile=false"
+            f"{list(sources)} (see docs/dataset.md: record object poses with "
+            "--robot.object_state=true), or train without them (--tactile=false, "
+            "--object_state=false)"
         )
-    parts = [stats[k] for k in TACTILE_SOURCES]
+    parts = [stats[k] for k in sources]
     out: dict[str, NDArray[np.float64]] = {}
     for name in parts[0]:
         if not all(name in p for p in parts):
@@ -75,6 +109,9 @@ def tactile_stats(stats: Mapping[str, Mapping[str, Any]]) -> dict[str, NDArray[n
         else:
             out[name] = np.concatenate(values)
     if "min" in out and "max" in out:
+        scales = np.concatenate(
+            [np.full(np.asarray(stats[k]["min"]).size, _SOURCE_SCALES.get(k, 1.0)) for k in sources]
+        )
         empty = (out["max"] - out["min"]) < _MIN_RANGE
-        out["max"] = np.where(empty, out["min"] + _SCALES, out["max"])
+        out["max"] = np.where(empty, out["min"] + scales, out["max"])
     return out

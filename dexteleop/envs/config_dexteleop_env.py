@@ -27,6 +27,7 @@ from dexteleop.envs.dexteleop_env import (
     CONTACT_KEY,
     ENV_STATE_KEY,
     FORCE_KEY,
+    OBJECT_POSE_KEY,
     PIXELS_KEY,
     STATE_KEY,
     camera_config,
@@ -34,7 +35,7 @@ from dexteleop.envs.dexteleop_env import (
 from dexteleop.errors import ConfigError
 from dexteleop.models.bimanual_constants import CAMERA_NAMES, NUM_FINGERTIPS, NUM_JOINTS
 from dexteleop.robots.config_dexteleop_bimanual import SimCameraConfig
-from dexteleop.tasks import registered_tasks
+from dexteleop.tasks import object_pose_names, registered_tasks
 
 GYM_NAMESPACE = "gym_dexteleop"
 ENTRY_POINT = "dexteleop.envs.dexteleop_env:DexTeleopEnv"
@@ -68,6 +69,12 @@ class DexTeleopEnvConfig(EnvConfig):
             ``k``; ``lerobot-eval`` seeds rollouts ``--seed``, ``--seed`` + 1, ...).
         render_camera: camera of the evaluation videos.
         render_width, render_height: size of the evaluation videos [px].
+        vary_start: each trial draws the objects' start poses too (``dexteleop-collect``'s
+            demonstrations are laid out so); false: the nominal start.
+        tactile_state: the tactile vector (40) in ``observation.environment_state``.
+        object_state: the objects' poses (7 each) after it, and as
+            ``observation.sim.object_pose``: simulation-only privileged state, for policies
+            trained with ``dexteleop-train --object_state=true``.
     """
 
     task: str | None = "ball_assembly"
@@ -78,6 +85,9 @@ class DexTeleopEnvConfig(EnvConfig):
     render_camera: str = "head"
     render_width: int = 320
     render_height: int = 240
+    vary_start: bool = True
+    tactile_state: bool = True
+    object_state: bool = False
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=dict)
 
@@ -93,10 +103,11 @@ class DexTeleopEnvConfig(EnvConfig):
                 f"env cameras {unknown or [self.render_camera]} unknown; expected names "
                 f"from {CAMERA_NAMES}"
             )
+        pose_dim = len(object_pose_names(self.task)) if self.object_state else 0
+        env_dim = TACTILE_DIM * self.tactile_state + pose_dim
         self.features = {
             ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(NUM_JOINTS,)),
             STATE_KEY: PolicyFeature(type=FeatureType.STATE, shape=(NUM_JOINTS,)),
-            ENV_STATE_KEY: PolicyFeature(type=FeatureType.ENV, shape=(TACTILE_DIM,)),
             FORCE_KEY: PolicyFeature(type=FeatureType.STATE, shape=(3 * NUM_FINGERTIPS,)),
             CONTACT_KEY: PolicyFeature(type=FeatureType.STATE, shape=(3 * NUM_FINGERTIPS,)),
             ACTIVATION_KEY: PolicyFeature(type=FeatureType.STATE, shape=(NUM_FINGERTIPS,)),
@@ -104,11 +115,18 @@ class DexTeleopEnvConfig(EnvConfig):
         self.features_map = {
             ACTION: ACTION,
             STATE_KEY: OBS_STATE,
-            ENV_STATE_KEY: OBS_ENV_STATE,
             FORCE_KEY: f"{OBS_STR}.{FORCE_KEY}",
             CONTACT_KEY: f"{OBS_STR}.{CONTACT_KEY}",
             ACTIVATION_KEY: f"{OBS_STR}.{ACTIVATION_KEY}",
         }
+        if env_dim:
+            self.features[ENV_STATE_KEY] = PolicyFeature(type=FeatureType.ENV, shape=(env_dim,))
+            self.features_map[ENV_STATE_KEY] = OBS_ENV_STATE
+        if pose_dim:
+            self.features[OBJECT_POSE_KEY] = PolicyFeature(
+                type=FeatureType.STATE, shape=(pose_dim,)
+            )
+            self.features_map[OBJECT_POSE_KEY] = f"{OBS_STR}.{OBJECT_POSE_KEY}"
         for name, cam in self.cameras.items():
             key = f"{PIXELS_KEY}/{name}"
             self.features[key] = PolicyFeature(
@@ -134,4 +152,7 @@ class DexTeleopEnvConfig(EnvConfig):
             "render_camera": self.render_camera,
             "render_size": (self.render_width, self.render_height),
             "max_episode_steps": self.episode_length,
+            "vary_start": self.vary_start,
+            "tactile_state": self.tactile_state,
+            "object_state": self.object_state,
         }

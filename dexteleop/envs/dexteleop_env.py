@@ -9,20 +9,26 @@ the registry. Observations carry the recorded datasets' keys, in the names LeRob
 gym key                      policy / dataset key                    shape
 ===========================  ======================================  ============
 ``agent_pos``                ``observation.state``                   (56,) [rad]
-``environment_state``        ``observation.environment_state``       (40,) tactile training view
+``environment_state``        ``observation.environment_state``       (40 + 7 n,) training view
 ``tactile.force``            ``observation.tactile.force``           (30,) [N]
 ``tactile.contact_point``    ``observation.tactile.contact_point``   (30,) [m]
 ``tactile.activation``       ``observation.tactile.activation``      (10,) [0, 1]
+``sim.object_pose``          ``observation.sim.object_pose``         (7 n,) [m], quat
 ``pixels/<camera>``          ``observation.images.<camera>``         (H, W, 3) uint8
 ===========================  ======================================  ============
+
+``environment_state`` is what the training view builds (``dexteleop-train``): the forces
+and activations (``tactile_state``), then the task objects' poses (``object_state``,
+simulation-only privileged state), each only when on; ``sim.object_pose`` is there with
+``object_state`` only.
 
 The activation is the tactile residual's contact activation (hysteresis on the force
 magnitude, :class:`~dexteleop.residual.contact_state.ContactState` with the
 default residual parameters), as the recorder stores it.
 
 Actions are the 56 joint targets [rad] (``action`` in the datasets). Each step advances
-1/fps s. Trials: ``reset(seed=k)`` runs trial ``k`` of the task (per-trial physics and
-start drawn from ``(trial_seed, k)``, the evaluation's ``task.set_trial``);
+1/fps s. Trials: ``reset(seed=k)`` runs trial ``k`` of the task (per-trial physics and,
+with ``vary_start``, the objects' start drawn from ``(trial_seed, k)``: ``task.set_trial``);
 ``reset()`` without a seed repeats the last trial (nominal physics before any).
 ``info["is_success"]`` is True once every stage of the task's stage detector passed
 (the episode then terminates); ``info["stages"]`` holds the per-stage flags; the reward
@@ -38,7 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dexteleop.configs.residual import ResidualConfig
-from dexteleop.datasets.tactile_features import TACTILE_DIM, tactile_vector
+from dexteleop.datasets.tactile_features import TACTILE_DIM, environment_vector
 from dexteleop.errors import ConfigError
 from dexteleop.models.bimanual_constants import JOINT_KEYS, NUM_FINGERTIPS, NUM_JOINTS
 from dexteleop.residual.contact_state import ContactState, readings_from_observation
@@ -51,6 +57,7 @@ ENV_STATE_KEY = "environment_state"
 FORCE_KEY = "tactile.force"
 CONTACT_KEY = "tactile.contact_point"
 ACTIVATION_KEY = "tactile.activation"
+OBJECT_POSE_KEY = "sim.object_pose"
 PIXELS_KEY = "pixels"
 
 
@@ -67,6 +74,10 @@ class DexTeleopEnv(gym.Env):
         render_size: (width, height) of :meth:`render` [px].
         residual: parameters of the contact activation (default residual parameters).
         render_mode: only ``"rgb_array"``.
+        vary_start: each trial also draws the objects' start poses within the task's start
+            ranges (as the demonstrations of ``dexteleop-collect``); off: nominal start.
+        tactile_state: forces and activations in ``environment_state``.
+        object_state: the objects' poses in ``environment_state`` and ``sim.object_pose``.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}
@@ -81,12 +92,20 @@ class DexTeleopEnv(gym.Env):
         render_size: tuple[int, int] = (320, 240),
         residual: ResidualConfig | None = None,
         render_mode: str | None = "rgb_array",
+        vary_start: bool = True,
+        tactile_state: bool = True,
+        object_state: bool = False,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"render_mode={render_mode!r}; expected 'rgb_array'")
         cams = {name: camera_config(name, c) for name, c in (cameras or {}).items()}
         self.task_name = task
-        self.robot_config = DexTeleopBimanualConfig(fps=fps, cameras=cams, task=task)
+        self.vary_start = bool(vary_start)
+        self.tactile_state = bool(tactile_state)
+        self.object_state = bool(object_state)
+        self.robot_config = DexTeleopBimanualConfig(
+            fps=fps, cameras=cams, task=task, object_state=self.object_state
+        )
         self.sim_task = make_task(task)
         self.robot = DexTeleopBimanual(self.robot_config, task=self.sim_task)
         self.trial_seed = int(trial_seed)
@@ -101,13 +120,18 @@ class DexTeleopEnv(gym.Env):
         self.trial: int | None = None
         self.last_robot_observation: dict[str, Any] = {}
         self._renderer: Any = None
+        pose_dim = len(self.robot.object_pose_keys)
+        env_dim = TACTILE_DIM * self.tactile_state + pose_dim
         obs_spaces: dict[str, gym.Space] = {
             STATE_KEY: _box(NUM_JOINTS),
-            ENV_STATE_KEY: _box(TACTILE_DIM),
             FORCE_KEY: _box(3 * NUM_FINGERTIPS),
             CONTACT_KEY: _box(3 * NUM_FINGERTIPS),
             ACTIVATION_KEY: gym.spaces.Box(0.0, 1.0, (NUM_FINGERTIPS,), np.float32),
         }
+        if env_dim:
+            obs_spaces[ENV_STATE_KEY] = _box(env_dim)
+        if pose_dim:
+            obs_spaces[OBJECT_POSE_KEY] = _box(pose_dim)
         if cams:
             obs_spaces[PIXELS_KEY] = gym.spaces.Dict(
                 {
@@ -131,7 +155,7 @@ class DexTeleopEnv(gym.Env):
         trial = (options or {}).get("trial", seed)
         if trial is not None:
             self.trial = int(trial)
-        self.sim_task.set_trial(self.trial, self.trial_seed)
+        self.sim_task.set_trial(self.trial, self.trial_seed, vary_start=self.vary_start)
         self.robot.reset()
         self.contact.reset()
         obs = self._observe()
@@ -177,7 +201,11 @@ class DexTeleopEnv(gym.Env):
     def episode_metadata(self) -> dict[str, Any]:
         """Trial physics, start poses and stages reached, for the rollout dataset."""
         meta = self.robot.episode_metadata()
-        meta["trial"] = {"index": self.trial, "seed": self.trial_seed}
+        meta["trial"] = {
+            "index": self.trial,
+            "seed": self.trial_seed,
+            "vary_start": self.vary_start,
+        }
         return meta
 
     def _observe(self) -> dict[str, Any]:
@@ -186,13 +214,20 @@ class DexTeleopEnv(gym.Env):
         readings = readings_from_observation(raw)
         activation = self.contact.compute(readings.forces_world, readings.points_world).weights
         force = readings.forces_world.reshape(-1).astype(np.float32)
+        keys = self.robot.object_pose_keys
+        pose = np.fromiter((raw[k] for k in keys), np.float32, len(keys))
         obs: dict[str, Any] = {
             STATE_KEY: readings.q_measured.astype(np.float32),
-            ENV_STATE_KEY: tactile_vector(force, activation),
             FORCE_KEY: force,
             CONTACT_KEY: readings.points_world.reshape(-1).astype(np.float32),
             ACTIVATION_KEY: np.asarray(activation, dtype=np.float32),
         }
+        if ENV_STATE_KEY in self.observation_space.spaces:
+            obs[ENV_STATE_KEY] = environment_vector(
+                force, activation, pose, self.tactile_state, self.object_state
+            )
+        if keys:
+            obs[OBJECT_POSE_KEY] = pose
         if self.robot_config.cameras:
             obs[PIXELS_KEY] = {name: raw[name] for name in self.robot_config.cameras}
         return obs

@@ -46,7 +46,7 @@ from dexteleop.tracking.mcap.mcap_stream_reader import McapStreamReader
 COMMAND_TOPIC = "/teleop/command"
 # Time a recording may run past the script per attempt of a grasp (a retry's detour and
 # the phases it repeats) [s].
-_RETRY_ALLOWANCE_S = 6.0
+RETRY_ALLOWANCE_S = 6.0
 
 
 # The robot's fingertip-force hold (``robot.safety``) protects hardware; it is part of no
@@ -200,7 +200,7 @@ def record_scripted(
         # The episode lasts until the operator is done (retries and waits make it longer
         # than the script) and the tail has passed, at most a cap.
         cap = round(
-            fps * (source.script.duration + _RETRY_ALLOWANCE_S * (1 + imperfections.max_retries))
+            fps * (source.script.duration + RETRY_ALLOWANCE_S * (1 + imperfections.max_retries))
         )
         if max_ticks is not None:
             cap = min(cap, max_ticks)

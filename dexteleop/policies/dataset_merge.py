@@ -1,4 +1,5 @@
-"""Several datasets as one training set, merged by LeRobot's own ``aggregate_datasets``.
+"""Training sets derived with LeRobot's own dataset tools: several datasets merged into one,
+and a dataset without its cameras.
 
 LeRobot 0.6.1's training accepts one dataset (its ``MultiLeRobotDataset`` is disabled in
 ``make_dataset``), so ``dexteleop-train --dataset.repo_id=[a,b]`` merges the datasets once
@@ -6,6 +7,11 @@ with ``lerobot.datasets.aggregate.aggregate_datasets`` (the code behind
 ``lerobot-edit-dataset``'s merge: data and videos copied, statistics combined with
 ``aggregate_stats``) and trains on the merge. The merge is cached: its folder is named
 after a hash of the sources, and reused while the sources are unchanged.
+
+The low-dimensional route (``--cameras=false``) trains on a copy without the video
+features, made once with ``lerobot.datasets.dataset_tools.remove_feature`` (cached the
+same way): LeRobot's dataset decodes every video feature of every sample, used by the
+policy or not, and decoding would dominate a CPU training step.
 """
 
 from __future__ import annotations
@@ -109,3 +115,33 @@ def merge_datasets(
     os.replace(tmp, root)
     logger.info("merged %d datasets into %s", len(repo_ids), root)
     return repo_id, root
+
+
+def without_cameras(
+    repo_id: str, root: str | Path | None, out_dir: str | Path = "outputs/datasets"
+) -> tuple[str, Path]:
+    """A copy of the dataset without its cameras (cached); returns its ``(repo_id, root)``,
+    or the dataset itself when it has none."""
+    from lerobot.datasets.dataset_tools import remove_feature
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    source = LeRobotDataset(repo_id, root=root, video_backend="pyav")
+    # The cameras only: fingertip deformation maps stay for --tactile_images.
+    videos = [k for k in source.meta.video_keys if k.startswith("observation.images.")]
+    if not videos:
+        return repo_id, Path(source.root)
+    key = _fingerprint([repo_id], [Path(source.root)])
+    new_id = f"local/lowdim_{key}"
+    new_root = Path(out_dir) / f"lowdim_{key}"
+    if (new_root / "meta" / _DONE).is_file():
+        logger.info("reusing the camera-less copy %s", new_root)
+        return new_id, new_root
+    tmp = new_root.with_name(new_root.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    remove_feature(source, videos, output_dir=tmp, repo_id=new_id)
+    source_info = {"repo_id": repo_id, "root": str(source.root), "removed": videos}
+    (tmp / "meta" / _DONE).write_text(json.dumps({"sources": [source_info]}, indent=2))
+    shutil.rmtree(new_root, ignore_errors=True)
+    os.replace(tmp, new_root)
+    logger.info("copied %s without its cameras %s into %s", repo_id, videos, new_root)
+    return new_id, new_root

@@ -81,7 +81,7 @@ def rollout(cfg: DexTeleopRolloutConfig) -> RolloutReport:
     if cfg.policy is None:
         raise ConfigError("no policy: pass --policy.path=<checkpoint>/pretrained_model")
     runner = PolicyRunner(cfg.policy)
-    env = _make_env(cfg)
+    env = _make_env(cfg, runner)
     safety = ResidualSafetyLayer(cfg.residual) if cfg.residual.method != "none" else None
     label = cfg.label or default_label(runner.uses_tactile, cfg.residual.method)
     writer = None
@@ -113,8 +113,8 @@ def rollout(cfg: DexTeleopRolloutConfig) -> RolloutReport:
     return report
 
 
-def _make_env(cfg: DexTeleopRolloutConfig) -> Any:
-
+def _make_env(cfg: DexTeleopRolloutConfig, runner: Any) -> Any:
+    """The environment, its ``environment_state`` built as the policy was trained on."""
     e = cfg.env
     return DexTeleopEnv(
         task=str(e.task),
@@ -123,6 +123,9 @@ def _make_env(cfg: DexTeleopRolloutConfig) -> Any:
         trial_seed=e.trial_seed,
         render_camera=e.render_camera,
         render_size=(e.render_width, e.render_height),
+        vary_start=e.vary_start,
+        tactile_state=runner.uses_tactile,
+        object_state=runner.uses_object_state,
     )
 
 

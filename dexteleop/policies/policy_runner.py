@@ -8,6 +8,7 @@ and turns one gym observation into one 56-joint action, through LeRobot's
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -68,9 +69,23 @@ class PolicyRunner:
         return cls(cfg)
 
     @property
+    def training_info(self) -> dict[str, Any]:
+        """The checkpoint's ``dexteleop_training.json`` (how its inputs were built); empty
+        for a checkpoint ``dexteleop-train`` did not write."""
+        path = self.path / "dexteleop_training.json"
+        return json.loads(path.read_text()) if path.is_file() else {}
+
+    @property
     def uses_tactile(self) -> bool:
         """Whether the policy conditions on the tactile environment state."""
-        return self.config.env_state_feature is not None
+        if self.config.env_state_feature is None:
+            return False
+        return bool(self.training_info.get("tactile", True))
+
+    @property
+    def uses_object_state(self) -> bool:
+        """Whether the policy conditions on the simulated objects' poses."""
+        return bool(self.training_info.get("object_state", False))
 
     def reset(self) -> None:
         """Start an episode (clears the policy's observation and action queues)."""

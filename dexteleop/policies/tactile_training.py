@@ -8,7 +8,9 @@ are used as they are, ``lerobot.scripts.lerobot_train.train``):
   which exposes the fingertip forces and contact activations as
   ``observation.environment_state``; ``false`` trains the same policy without them),
   ``--tactile_images`` (the fingertip deformation maps as one mosaic image,
-  ``observation.images.tactile``, :mod:`dexteleop.policies.tactile_images`), ``--preset``
+  ``observation.images.tactile``, :mod:`dexteleop.policies.tactile_images`),
+  ``--object_state`` (the simulated objects' poses appended to the environment state:
+  the low-dimensional route), ``--preset``
   (training flags for a known scale, ``dexteleop.configs.train_presets``) and
   ``--merged_dir``;
 - :func:`train_args`: the defaults (``--policy.type=diffusion``; ``--policy.device=cuda``
@@ -34,10 +36,11 @@ from lerobot.configs.train import TrainPipelineConfig
 
 import dexteleop.envs  # noqa: F401  (registers --env.type=dexteleop)
 from dexteleop.configs.train_presets import NORMALIZATION, train_preset
-from dexteleop.datasets.dataset_schema import DEFORM_IMAGE_KEYS
-from dexteleop.datasets.tactile_features import ENV_STATE, TACTILE_NAMES, TACTILE_SOURCES
+from dexteleop.datasets.dataset_schema import DEFORM_IMAGE_KEYS, OBJECT_POSE
+from dexteleop.datasets.tactile_features import ENV_STATE, TACTILE_NAMES, environment_sources
 from dexteleop.errors import ConfigError
-from dexteleop.policies.dataset_merge import merge_datasets, parse_list_flag
+from dexteleop.policies.dataset_merge import merge_datasets, parse_list_flag, without_cameras
+from dexteleop.policies.in_memory_frames import InMemoryFrames
 from dexteleop.policies.tactile_images import MOSAIC_GRID, TACTILE_IMAGE
 from dexteleop.policies.tactile_view import TactileTrainingView
 from dexteleop.policies.train_options import TrainOptions
@@ -121,7 +124,7 @@ def listed_datasets(cfg: DexTeleopTrainConfig) -> list[tuple[str, str | None]] |
 
 @contextmanager
 def tactile_training_datasets(
-    tactile: bool, tactile_images: bool = False
+    tactile: bool, tactile_images: bool = False, object_state: bool = False
 ) -> Iterator[list[TactileTrainingView]]:
     """While active, LeRobot's training builds its datasets through the tactile view;
     yields the list of the training views built."""
@@ -137,17 +140,22 @@ def tactile_training_datasets(
                 "got --dataset.streaming=true (use a local or downloaded dataset)"
             )
         train, evaluation = original(cfg)
-        view = TactileTrainingView(train, tactile, tactile_images)
+        # Without videos the whole dataset fits in memory: LeRobot's items, ~30x faster.
+        if not train.meta.video_keys:
+            train = InMemoryFrames(train)
+        view = TactileTrainingView(train, tactile, tactile_images, object_state)
         built.append(view)
         logger.info(
-            "dexteleop training view: tactile=%s, tactile_images=%s, policy inputs %s",
+            "dexteleop training view: tactile=%s, tactile_images=%s, object_state=%s, "
+            "policy inputs %s",
             tactile,
             tactile_images,
+            object_state,
             [k for k in view.meta.features if k.startswith("observation.")],
         )
         if evaluation is None:
             return view, None
-        return view, TactileTrainingView(evaluation, tactile, tactile_images)
+        return view, TactileTrainingView(evaluation, tactile, tactile_images, object_state)
 
     lerobot_train.make_train_eval_datasets = make
     try:
@@ -161,15 +169,19 @@ def write_training_info(
     tactile: bool,
     datasets: Any,
     tactile_image_size: tuple[int, int] | None = None,
+    view: TactileTrainingView | None = None,
 ) -> list[Path]:
     """Write :data:`TRAINING_INFO` into every checkpoint's ``pretrained_model`` folder;
-    ``tactile_image_size`` (height, width) [px] of the tactile mosaic, None without it."""
+    ``tactile_image_size`` (height, width) [px] of the tactile mosaic, None without it;
+    ``view``: the training view (its environment-state sources and names)."""
+    meta = view.meta if view is not None else None
+    sources = meta.sources if meta is not None else environment_sources(tactile, False)
+    names = meta.environment_names if meta is not None else (TACTILE_NAMES if tactile else ())
     info = {
         "tactile": tactile,
+        "object_state": OBJECT_POSE in sources,
         "environment_state": (
-            {"key": ENV_STATE, "sources": list(TACTILE_SOURCES), "names": list(TACTILE_NAMES)}
-            if tactile
-            else None
+            {"key": ENV_STATE, "sources": list(sources), "names": list(names)} if sources else None
         ),
         "tactile_images": (
             {
@@ -205,13 +217,19 @@ def train(cfg: DexTeleopTrainConfig) -> Path:
     else:
         root = None if cfg.dataset.root is None else str(cfg.dataset.root)
         datasets = [{"repo_id": cfg.dataset.repo_id, "root": root}]
+    if not cfg.cameras:
+        repo_id, lowdim_root = without_cameras(
+            cfg.dataset.repo_id, cfg.dataset.root, cfg.merged_dir
+        )
+        cfg.dataset.repo_id, cfg.dataset.root = repo_id, str(lowdim_root)
     # lerobot_train.train is wrapped by LeRobot's CLI parser, which parses sys.argv again
     # unless it is given a TrainPipelineConfig exactly (not a subclass): call it unwrapped.
     run = getattr(lerobot_train.train, "__wrapped__", lerobot_train.train)
-    with tactile_training_datasets(cfg.tactile, cfg.tactile_images) as views:
+    with tactile_training_datasets(cfg.tactile, cfg.tactile_images, cfg.object_state) as views:
         run(cfg)
     out = Path(cfg.output_dir)
     size = views[0].meta.tactile_image_size if views else None
-    for path in write_training_info(out, cfg.tactile, datasets, size):
+    view = views[0] if views else None
+    for path in write_training_info(out, cfg.tactile, datasets, size, view):
         logger.info("wrote %s", path)
     return out

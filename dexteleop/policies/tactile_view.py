@@ -5,14 +5,15 @@ LeRobot's diffusion policy conditions on ``observation.state``,
 is ignored. :class:`TactileTrainingView` wraps a ``LeRobotDataset`` (in memory, nothing is
 written) and exposes, besides the joints and cameras, up to two derived keys:
 
-- ``observation.environment_state`` (``tactile``): forces and contact activations
+- ``observation.environment_state`` (``tactile`` and/or ``object_state``): forces and
+  contact activations, then the objects' poses (simulation-only privileged state)
   (:mod:`dexteleop.datasets.tactile_features`);
 - ``observation.images.tactile`` (``tactile_images``): the ten fingertip deformation maps
   as one mosaic image (:mod:`dexteleop.policies.tactile_images`).
 
-The raw ``observation.tactile.*`` keys are removed from the view, so the policy's
-``input_features`` are exactly what it conditions on. With both off the view drops the
-tactile data altogether: the same policy, without tactile input.
+The raw ``observation.tactile.*`` and ``observation.sim.*`` keys are removed from the
+view, so the policy's ``input_features`` are exactly what it conditions on. With all off
+the view drops the tactile data altogether: the same policy, without tactile input.
 """
 
 from __future__ import annotations
@@ -22,14 +23,19 @@ from typing import Any
 
 import torch
 
-from dexteleop.datasets.dataset_schema import DEFORM_IMAGE_KEYS, DEFORM_PREFIX, FORCE, IMAGE_PREFIX
+from dexteleop.datasets.dataset_schema import (
+    DEFORM_IMAGE_KEYS,
+    DEFORM_PREFIX,
+    IMAGE_PREFIX,
+    OBJECT_POSE,
+)
 from dexteleop.datasets.tactile_features import (
     ENV_STATE,
-    TACTILE_DIM,
     TACTILE_NAMES,
     TACTILE_PREFIX,
     TACTILE_SOURCES,
-    tactile_stats,
+    environment_sources,
+    environment_state_stats,
 )
 from dexteleop.errors import ConfigError
 from dexteleop.policies.tactile_images import (
@@ -38,6 +44,9 @@ from dexteleop.policies.tactile_images import (
     tactile_image_stats,
     tactile_mosaic,
 )
+
+SIM_PREFIX = "observation.sim."
+_HIDDEN_PREFIXES = (TACTILE_PREFIX, SIM_PREFIX)
 
 
 class TactileMetadata:
@@ -52,9 +61,15 @@ class TactileMetadata:
             None without ``tactile_images``.
     """
 
-    def __init__(self, meta: Any, tactile: bool, tactile_images: bool = False) -> None:
-        features = {k: v for k, v in meta.features.items() if not k.startswith(TACTILE_PREFIX)}
-        stats = {k: v for k, v in (meta.stats or {}).items() if not k.startswith(TACTILE_PREFIX)}
+    def __init__(
+        self,
+        meta: Any,
+        tactile: bool,
+        tactile_images: bool = False,
+        object_state: bool = False,
+    ) -> None:
+        features = {k: v for k, v in meta.features.items() if not k.startswith(_HIDDEN_PREFIXES)}
+        stats = {k: v for k, v in (meta.stats or {}).items() if not k.startswith(_HIDDEN_PREFIXES)}
         if tactile:
             missing = [k for k in TACTILE_SOURCES if k not in meta.features]
             if missing:
@@ -62,12 +77,23 @@ class TactileMetadata:
                     f"dataset {meta.repo_id!r} has no {missing}; expected a dexteleop dataset "
                     "(docs/dataset.md) or --tactile=false"
                 )
+        if object_state and OBJECT_POSE not in meta.features:
+            raise ConfigError(
+                f"--object_state=true needs {OBJECT_POSE}, which dataset {meta.repo_id!r} "
+                "lacks; record simulated demonstrations with --robot.object_state=true "
+                "(dexteleop-collect does) or train with --object_state=false"
+            )
+        self.sources = environment_sources(tactile, object_state)
+        self.environment_names: tuple[str, ...] = (TACTILE_NAMES if tactile else ()) + (
+            tuple(meta.features[OBJECT_POSE]["names"]) if object_state else ()
+        )
+        if self.sources:
             features[ENV_STATE] = {
                 "dtype": "float32",
-                "shape": (TACTILE_DIM,),
-                "names": list(TACTILE_NAMES),
+                "shape": (len(self.environment_names),),
+                "names": list(self.environment_names),
             }
-            stats[ENV_STATE] = tactile_stats(meta.stats)
+            stats[ENV_STATE] = environment_state_stats(meta.stats or {}, self.sources)
         self.tactile_image_size: tuple[int, int] | None = None
         if tactile_images:
             self.tactile_image_size = _mosaic_size(meta)
@@ -83,6 +109,7 @@ class TactileMetadata:
         self.stats = stats
         self.tactile = tactile
         self.tactile_images = tactile_images
+        self.object_state = object_state
 
     @property
     def camera_keys(self) -> list[str]:
@@ -134,27 +161,37 @@ class TactileTrainingView(torch.utils.data.Dataset):
     Args:
         dataset: the wrapped dataset; its items must hold the tactile source keys (with the
             policy's observation history, e.g. ``(n_obs_steps, 30)``) when ``tactile``.
-        tactile: expose ``observation.environment_state``.
+        tactile: put the forces and activations in ``observation.environment_state``.
+        object_state: put the objects' poses (``observation.sim.object_pose``) in it.
         tactile_images: expose the deformation maps as ``observation.images.tactile``
             (items: ``(n_obs_steps, 3, H, W)``, of the decoded maps' dtype: float in
             [0, 1], or uint8 as LeRobot's training decodes them).
     """
 
-    def __init__(self, dataset: Any, tactile: bool = True, tactile_images: bool = False) -> None:
+    def __init__(
+        self,
+        dataset: Any,
+        tactile: bool = True,
+        tactile_images: bool = False,
+        object_state: bool = False,
+    ) -> None:
         self.dataset = dataset
         self.tactile = tactile
         self.tactile_images = tactile_images
-        self.meta = TactileMetadata(dataset.meta, tactile, tactile_images)
+        self.object_state = object_state
+        self.meta = TactileMetadata(dataset.meta, tactile, tactile_images, object_state)
 
     def __len__(self) -> int:
         return len(self.dataset)
 
     def __getitem__(self, index: int) -> dict[str, Any]:
         item = self.dataset[index]
-        out = {k: v for k, v in item.items() if not k.startswith(TACTILE_PREFIX)}
-        if self.tactile:
-            out[ENV_STATE] = torch.cat([item[k] for k in TACTILE_SOURCES], dim=-1)
-            pad = item.get(f"{FORCE}_is_pad")
+        out = {k: v for k, v in item.items() if not k.startswith(_HIDDEN_PREFIXES)}
+        sources = self.meta.sources
+        if sources:
+            out[ENV_STATE] = torch.cat([item[k] for k in sources], dim=-1)
+            # The sources are recorded in the same frames: they share one padding mask.
+            pad = item.get(f"{sources[0]}_is_pad")
             if pad is not None:
                 out[f"{ENV_STATE}_is_pad"] = pad
         if self.tactile_images:
@@ -168,12 +205,18 @@ class TactileTrainingView(torch.utils.data.Dataset):
 
     def __getattr__(self, name: str) -> Any:
         # Sampler and logging read episodes, num_frames, absolute_to_relative_idx, ... as is.
-        if name.startswith("__") or name in ("dataset", "meta", "tactile", "tactile_images"):
+        if name.startswith("__") or name in (
+            "dataset",
+            "meta",
+            "tactile",
+            "tactile_images",
+            "object_state",
+        ):
             raise AttributeError(name)
         return getattr(self.dataset, name)
 
     def __repr__(self) -> str:
         return (
             f"TactileTrainingView(tactile={self.tactile}, tactile_images={self.tactile_images}, "
-            f"dataset={self.dataset!r})"
+            f"object_state={self.object_state}, dataset={self.dataset!r})"
         )

@@ -22,6 +22,13 @@ class TrainOptions:
             thumb..pinky) at the cameras' size, or 480x1200 px without cameras; the dataset
             needs ``observation.tactile.deform.*`` (recorded with
             ``--robot.tactile.images=true``).
+        object_state: also put the task objects' poses in ``observation.environment_state``
+            (after the tactile state): simulation-only privileged state for the
+            low-dimensional route; the dataset needs ``observation.sim.object_pose``
+            (recorded with ``--robot.object_state=true``, as ``dexteleop-collect`` does).
+        cameras: train on the recorded cameras; ``false`` is the low-dimensional route
+            (joints and ``observation.environment_state`` only), trained on a copy of the
+            dataset without its videos (made once, kept in ``merged_dir``).
         preset: training flags for a known scale (``dexteleop.configs.train_presets``);
             applied by :func:`~dexteleop.policies.tactile_training.train_args` before
             parsing, command-line flags win.
@@ -30,6 +37,8 @@ class TrainOptions:
 
     tactile: bool = True
     tactile_images: bool = False
+    object_state: bool = False
+    cameras: bool = True
     preset: str | None = None
     merged_dir: Path = Path("outputs/datasets")
 

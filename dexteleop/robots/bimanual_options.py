@@ -81,6 +81,10 @@ class DexTeleopBimanualOptions:
         safety: workspace, arm-arm distance and fingertip-force checks of every command.
         dry_run: run the whole pipeline but log the hardware commands (to the episode
             MCAP) instead of sending them; the arms and hands are only read.
+        object_state: simulation only: add the task objects' poses (``<object>.pos_x`` ..
+            ``<object>.quat_z``, world [m] and quaternion) to the observation, recorded as
+            ``observation.sim.object_pose``: privileged ground truth for policies trained
+            on low-dimensional state (the real robot has cameras instead).
     """
 
     backend: str = "sim"
@@ -96,6 +100,7 @@ class DexTeleopBimanualOptions:
     realtime: bool = False
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     dry_run: bool = False
+    object_state: bool = False
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
@@ -136,4 +141,10 @@ class DexTeleopBimanualOptions:
                     f"robot.cameras.{name} has size {w}x{h}; expected width and height in "
                     f"1..{MAX_CAMERA_SIZE} px"
                 )
+        if self.object_state and (self.backend != "sim" or self.task is None):
+            raise ConfigError(
+                f"robot.object_state=true needs the simulated task's objects; got "
+                f"robot.backend={self.backend!r}, robot.task={self.task!r} (use backend 'sim' "
+                "with a task, or object_state=false)"
+            )
         self.safety.validate()

@@ -51,6 +51,7 @@ from dexteleop.robots.config_dexteleop_bimanual import DexTeleopBimanualConfig
 from dexteleop.robots.drivers.driver_backend import DriverBackend
 from dexteleop.robots.safety.safety_monitor import SafetyMonitor
 from dexteleop.sim.sim_task import SimTask
+from dexteleop.tasks.task_registry import object_pose_names
 
 logger = logging.getLogger(__name__)
 
@@ -128,7 +129,15 @@ class DexTeleopBimanual(Robot):
             features.update(dict.fromkeys(DEFORM_KEYS, (*DEFORM_SHAPE, 3)))
         for name, cam in self.config.cameras.items():
             features[name] = (cam.height, cam.width, 3)
+        features.update(dict.fromkeys(self.object_pose_keys, float))
         return features
+
+    @cached_property
+    def object_pose_keys(self) -> tuple[str, ...]:
+        """Observation keys of the task objects' poses (``robot.object_state``; else empty)."""
+        if not self.config.object_state or self.config.task is None:
+            return ()
+        return object_pose_names(self.config.task)
 
     @cached_property
     def action_features(self) -> dict[str, type]:
@@ -328,6 +337,9 @@ class DexTeleopBimanual(Robot):
                 # Grey level in three channels, what LeRobot's video encoding takes, as a
                 # read-only view: the copy (if any) happens off the control thread.
                 obs[key] = np.broadcast_to(m[:, :, None], (*DEFORM_SHAPE, 3))
+        if self.object_pose_keys:
+            poses = self.sim.task.object_pose_vector(self.sim.model, self.sim.data)
+            obs.update(zip(self.object_pose_keys, poses.tolist(), strict=True))
         return obs
 
     @property

@@ -17,6 +17,7 @@ from dexteleop.tasks.task_base import ObjectPose, TaskBase
 from dexteleop.tasks.task_registry import (
     find_task_spec,
     make_task,
+    object_pose_names,
     registered_tasks,
     task_preset,
     task_spec,
@@ -40,6 +41,7 @@ __all__ = [
     "find_task_spec",
     "make_task",
     "nominal_physics",
+    "object_pose_names",
     "registered_tasks",
     "task_preset",
     "task_spec",

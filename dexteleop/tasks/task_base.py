@@ -7,6 +7,9 @@ by detectors, the scripted operator and the evaluation:
 
 - ``set_trial(index, seed)`` before ``reset``: per-trial physics (same index and seed ->
   same physics for every method); ``set_trial(None)`` returns to nominal physics.
+  ``vary_start=True`` also draws the objects' start poses from the task's start ranges
+  (as a person lays out the table anew for each demonstration); trajectory replay keeps
+  the nominal start.
 - ``reset(model, data, rng)``: applies the trial physics, places the objects and lets
   them settle under gravity (robot excluded) so the start is at rest.
 - ``initial_object_poses()`` / ``initial_keypoints()``: where the objects start.
@@ -57,10 +60,14 @@ class TaskBase(ABC):
 
     def __init__(self) -> None:
         self._trial: tuple[int, int] | None = None
+        self._vary_start = False
+        # The trial the last reset applied, for the metadata (None: nominal).
+        self._applied_trial: dict[str, object] | None = None
         self._physics: TrialPhysics = nominal_physics(self.object_physics())
         self._poses: dict[str, ObjectPose] = self.nominal_object_poses()
         self._readers: dict[int, TaskStateReader] = {}
         self._appliers: dict[int, ObjectPhysicsApplier] = {}
+        self._body_ids: dict[int, list[int]] = {}
 
     # ------------------------------------------------------------ per-task hooks
     @abstractmethod
@@ -92,7 +99,7 @@ class TaskBase(ABC):
         """Where each object is placed before settling, without jitter."""
 
     def jittered_object_poses(self, rng: np.random.Generator) -> dict[str, ObjectPose]:
-        """Per-trial start poses (default: the nominal ones)."""
+        """Start poses drawn from the task's start ranges (default: the nominal ones)."""
         return self.nominal_object_poses()
 
     @abstractmethod
@@ -100,21 +107,30 @@ class TaskBase(ABC):
         """A fresh detector for one episode."""
 
     # ----------------------------------------------------------------- trials
-    def set_trial(self, index: int | None, seed: int = 0) -> None:
-        """Use trial ``index`` (physics and start drawn from ``(seed, index)``) at the next reset.
+    def set_trial(self, index: int | None, seed: int = 0, vary_start: bool = False) -> None:
+        """Use trial ``index`` (physics drawn from ``(seed, index)``) at the next reset.
 
-        ``None`` selects nominal physics and the nominal start.
+        ``vary_start``: also draw the start poses from ``(seed, index)`` within the task's
+        start ranges; otherwise the objects start at the nominal poses. ``None`` selects
+        nominal physics and the nominal start.
         """
         if index is None:
             self._trial = None
+            self._vary_start = False
             return
         trial_rng(index, seed)  # validates
         self._trial = (int(index), int(seed))
+        self._vary_start = bool(vary_start)
 
     @property
     def trial(self) -> tuple[int, int] | None:
         """The (index, seed) set for the next reset, or ``None`` for nominal."""
         return self._trial
+
+    @property
+    def vary_start(self) -> bool:
+        """Whether the next reset draws the start poses (see :meth:`set_trial`)."""
+        return self._vary_start
 
     def trial_physics(self) -> TrialPhysics:
         """The physics the last reset applied (nominal before any reset)."""
@@ -134,15 +150,24 @@ class TaskBase(ABC):
         else:
             index, seed = self._trial
             physics = draw_trial_physics(self.object_physics(), index, seed)
-            # A separate stream for poses, so adding jitter never changes the physics draw.
-            poses = self.jittered_object_poses(
-                np.random.default_rng(np.random.SeedSequence([seed, index, 1]))
+            # A separate stream for poses, so varying the start never changes the physics.
+            poses = (
+                self.jittered_object_poses(
+                    np.random.default_rng(np.random.SeedSequence([seed, index, 1]))
+                )
+                if self._vary_start
+                else self.nominal_object_poses()
             )
         self._applier(model).apply(physics, data)
         for name, pose in poses.items():
             self._set_free_pose(model, data, name, pose)
         self._settle(model, data)
         self._physics = physics
+        self._applied_trial = (
+            None
+            if self._trial is None
+            else {"index": self._trial[0], "seed": self._trial[1], "vary_start": self._vary_start}
+        )
         self._poses = {name: self._read_pose(model, data, name) for name in self.object_bodies()}
 
     def initial_object_poses(self) -> dict[str, ObjectPose]:
@@ -152,6 +177,16 @@ class TaskBase(ABC):
     def initial_keypoints(self) -> dict[str, NDArray[np.float64]]:
         """Task keypoints at the start of the episode, world [m] (e.g. a grasp point)."""
         return {}
+
+    def object_pose_vector(self, model: mujoco.MjModel, data: mujoco.MjData) -> NDArray[np.float64]:
+        """Every object's pose now, in :meth:`object_bodies` order: position [m] then
+        quaternion (w, x, y, z), world; shape (7 x objects,). Simulation ground truth, the
+        privileged ``observation.sim.object_pose`` of low-dimensional policies."""
+        ids = self._body_ids.get(id(model))
+        if ids is None:
+            ids = [model.body(b).id for b in self.object_bodies().values()]
+            self._body_ids[id(model)] = ids
+        return np.concatenate([np.concatenate([data.xpos[i], data.xquat[i]]) for i in ids])
 
     # ------------------------------------------------------------- ground truth
     def state(self, model: mujoco.MjModel, data: mujoco.MjData) -> TaskState:
@@ -168,6 +203,7 @@ class TaskBase(ABC):
             "task": self.name,
             "instruction": self.instruction,
             "physics": self._physics.as_dict(),
+            "trial": self._applied_trial,
             "initial_object_poses": {
                 n: {"pos": p.pos.tolist(), "quat": p.quat.tolist()} for n, p in self._poses.items()
             },

@@ -78,3 +78,22 @@ def task_preset(name: str) -> Any:
 def make_task(name: str) -> TaskBase:
     """A fresh task built from the preset called ``name`` (e.g. ``"ball_assembly"``)."""
     return task_spec(name).make(name)
+
+
+POSE_COMPONENTS: tuple[str, ...] = (
+    "pos_x",
+    "pos_y",
+    "pos_z",
+    "quat_w",
+    "quat_x",
+    "quat_y",
+    "quat_z",
+)
+"""Per object, the components of its pose in ``observation.sim.object_pose`` (world: [m],
+then the unit quaternion)."""
+
+
+def object_pose_names(name: str) -> tuple[str, ...]:
+    """Names of the task's object-pose dimensions (``ball.pos_x`` ... ``ball.quat_z``), in
+    the order of :meth:`TaskBase.object_pose_vector`."""
+    return tuple(f"{obj}.{c}" for obj in make_task(name).object_bodies() for c in POSE_COMPONENTS)

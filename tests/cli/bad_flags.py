@@ -106,4 +106,16 @@ BAD_FLAGS: tuple[BadFlag, ...] = (
     BadFlag(
         "dexteleop-viz", "dexteleop.cli.viz", ("--mode=serve", "--image_every=x"), "--image_every"
     ),
+    BadFlag(
+        "dexteleop-collect",
+        "dexteleop.cli.collect",
+        ("--root={root}", "--num_demonstrations=3", "--max_attempts=2"),
+        "max_attempts=2; expected >= num_demonstrations (3)",
+    ),
+    BadFlag(
+        "dexteleop-collect",
+        "dexteleop.cli.collect",
+        ("--root={root}", "--cameras={belly: {width: 32, height: 24}}"),
+        "cameras ['belly'] unknown",
+    ),
 )

@@ -4,6 +4,8 @@ its flags with the one convention (bad flags: one line, exit status 2)."""
 from __future__ import annotations
 
 import importlib
+import inspect
+import sys
 import tomllib
 from pathlib import Path
 
@@ -19,6 +21,7 @@ def test_every_console_script_is_a_main_in_the_cli_package() -> None:
         "dexteleop-eval",
         "dexteleop-train",
         "dexteleop-rollout",
+        "dexteleop-collect",
         "dexteleop-viz",
         "dexteleop-sim-demo",
         "dexteleop-quest-serve",
@@ -49,3 +52,21 @@ def test_a_bad_flag_is_one_line_and_exit_status_2(
     assert e.value.code == 2
     lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("dexteleop-") and expected in lines[0], lines
+
+
+@pytest.mark.parametrize("name", sorted(SCRIPTS))
+def test_every_main_returns_an_exit_status(name: str) -> None:
+    """The console script runs ``sys.exit(main())``: ``main`` returns an int or None (a
+    returned path, say, would be printed and give exit status 1)."""
+    main = importlib.import_module(SCRIPTS[name].partition(":")[0]).main
+    assert inspect.signature(main).return_annotation in ("int", "None"), name
+
+
+def test_a_finished_training_exits_with_status_0(monkeypatch: pytest.MonkeyPatch) -> None:
+    from dexteleop.cli import train
+
+    # What the training returns: its output folder.
+    monkeypatch.setattr(train, "run_cli", lambda *a, **k: Path("outputs/train/x"))
+    with pytest.raises(SystemExit) as e:
+        sys.exit(train.main([]))
+    assert e.value.code in (None, 0)

@@ -66,6 +66,7 @@ _COMMANDS = {
     "dexteleop.cli.train": "_train",
     "dexteleop.cli.rollout": "_rollout",
     "dexteleop.cli.viz": "_viz",
+    "dexteleop.cli.collect": "_collect",
 }
 
 
@@ -86,7 +87,7 @@ def test_the_full_parse_gives_the_same_line(
 
 
 def _light_and_full() -> list[tuple[str, LightFlags, type]]:
-    from dexteleop.cli import eval, record, rollout, train, viz
+    from dexteleop.cli import collect, eval, record, rollout, train, viz
     from dexteleop.collector.record.record_config import DexTeleopRecordConfig
     from dexteleop.evaluation.eval_config import EvalConfig
     from dexteleop.policies.rollout_config import DexTeleopRolloutConfig
@@ -98,6 +99,7 @@ def _light_and_full() -> list[tuple[str, LightFlags, type]]:
         ("train", train.LIGHT_FLAGS, DexTeleopTrainConfig),
         ("rollout", rollout.LIGHT_FLAGS, DexTeleopRolloutConfig),
         ("viz", viz.LIGHT_FLAGS, viz.VizConfig),
+        ("collect", collect.LIGHT_FLAGS, collect.CollectOptions),
     ]
 
 

@@ -176,3 +176,29 @@ def test_schema_of_an_existing_dataset_and_feature_checks() -> None:
         schema.check_features(other_dtype)
     with pytest.raises(RecordingError, match=r"missing \[\], unexpected \[\], different"):
         schema.check_features(other_dtype)
+
+
+def test_object_poses_are_a_named_column_of_the_simulated_objects() -> None:
+    """``robot.object_state`` adds ``observation.sim.object_pose``: the observation's
+    object keys in order, and the schema read back from a dataset knows them."""
+    from dexteleop.datasets.dataset_schema import OBJECT_POSE
+
+    cfg = DexTeleopBimanualConfig(task="ball_assembly", cameras={}, object_state=True)
+    schema = DatasetSchema.from_robot_config(cfg)
+    names = schema.object_pose_names
+    assert names[0] == "ball.pos_x" and names[-1] == "ball.quat_z" and len(names) == 7
+    assert schema.features[OBJECT_POSE]["names"] == list(names)
+    assert DatasetSchema.from_features(schema.features) == schema
+    plain = DatasetSchema.from_robot_config(DexTeleopBimanualConfig(task="ball_assembly"))
+    assert OBJECT_POSE not in plain.features
+    rng = np.random.default_rng(2)
+    keys = JOINT_KEYS + FORCE_KEYS + CONTACT_KEYS
+    obs = {k: float(v) for k, v in zip(keys, rng.normal(size=len(keys)), strict=True)}
+    pose = rng.normal(size=7)
+    obs |= dict(zip(names, pose.tolist(), strict=True))
+    step = TeleopStep.passthrough(np.zeros(56))
+    frame = schema.build_frame(obs, step, "t")
+    np.testing.assert_allclose(frame[OBJECT_POSE], pose, rtol=1e-6)
+    del obs["ball.quat_x"]
+    with pytest.raises(RecordingError, match=r"lacks key 'ball\.quat_x'.*object poses 1"):
+        schema.build_frame(obs, step, "t")

@@ -62,7 +62,7 @@ def test_reset_seed_selects_the_trial(env: DexTeleopEnv) -> None:
     assert env.sim_task.trial_physics().as_dict() == physics_7 and info["trial"] == 7
     env.reset()  # no seed: the same trial again
     assert env.sim_task.trial_physics().as_dict() == physics_7
-    assert env.episode_metadata()["trial"] == {"index": 7, "seed": 0}
+    assert env.episode_metadata()["trial"] == {"index": 7, "seed": 0, "vary_start": True}
 
 
 def test_bad_action_is_rejected(env: DexTeleopEnv) -> None:
@@ -77,7 +77,8 @@ def _scripted_episode(env: DexTeleopEnv, seed: int) -> tuple[list[float], dict, 
     cfg = DexTeleopQuestConfig(source="scripted")
     cfg.residual.method = "dexteleop"
     cfg.scripted.seed = seed
-    env.reset()  # nominal physics, as the recorded demonstrations
+    cfg.scripted.imperfections = False  # a perfect operator: it completes the task
+    env.reset()  # nominal physics and start
     rewards, info, terminated = [], {}, False
     with DexTeleopQuest(cfg) as teleop:
         teleop.prepare_episode(env.robot.scene_layout())
@@ -92,21 +93,48 @@ def _scripted_episode(env: DexTeleopEnv, seed: int) -> tuple[list[float], dict, 
 
 
 @pytest.mark.slow
-def test_scripted_operator_episode_through_the_env() -> None:
-    """The teleoperation pipeline drives the env's robot: the stage detector's progress is
-    reported faithfully (``is_success`` = every stage passed = termination; the reward is the
-    fraction of stages passed and never falls). On the current main the scripted operator
-    (seed 0, dexteleop residual) grasps and carries the ball but does not place it, so the
-    success path itself is not reached here."""
+def test_scripted_operator_episode_through_the_env_reaches_success() -> None:
+    """The teleoperation pipeline drives the env's robot to the full-success path: the
+    perfect scripted operator (seed 0, dexteleop residual) places the ball, ``is_success``
+    turns True with every stage, the episode terminates there, and the reward (fraction of
+    stages passed) climbs to 1 without ever falling."""
     env = DexTeleopEnv("ball_assembly", cameras={})
     try:
         rewards, info, terminated = _scripted_episode(env, 0)
     finally:
         env.close()
-    assert terminated == info["is_success"] == all(info["stages"].values())
-    assert info["stages"]["grasped_lifted"] and info["stages"]["transported"], info
-    assert rewards == sorted(rewards)
-    assert rewards[-1] == np.mean(list(info["stages"].values())) >= 2 / 3
+    assert all(info["stages"].values()), info
+    assert terminated and info["is_success"]
+    assert rewards == sorted(rewards) and rewards[-1] == 1.0
+    assert rewards.count(1.0) == 1  # terminated on the first step with every stage passed
+
+
+def test_object_state_and_varied_starts() -> None:
+    """``object_state`` appends the ball's pose to ``environment_state`` (after the 40
+    tactile dimensions, or alone) and exposes it; ``vary_start`` lays out each trial anew."""
+    from dexteleop.datasets.tactile_features import TACTILE_DIM
+
+    env = DexTeleopEnv("ball_assembly", cameras={}, object_state=True)
+    lone = DexTeleopEnv("ball_assembly", cameras={}, object_state=True, tactile_state=False)
+    fixed = DexTeleopEnv("ball_assembly", cameras={}, vary_start=False)
+    try:
+        obs, _ = env.reset(seed=3)
+        pose = obs["sim.object_pose"]
+        assert env.observation_space.contains(obs)
+        assert obs["environment_state"].shape == (TACTILE_DIM + 7,)
+        np.testing.assert_array_equal(obs["environment_state"][TACTILE_DIM:], pose)
+        start = env.sim_task.initial_object_poses()["ball"].pos
+        np.testing.assert_allclose(pose[:3], start, atol=1e-6)
+        lone_obs, _ = lone.reset(seed=3)
+        np.testing.assert_array_equal(lone_obs["environment_state"], pose)
+        fixed_obs, _ = fixed.reset(seed=3)
+        assert "sim.object_pose" not in fixed_obs
+        nominal = fixed.sim_task.initial_object_poses()["ball"].pos
+        assert np.linalg.norm(start[:2] - nominal[:2]) > 1e-3
+        assert env.episode_metadata()["trial"]["vary_start"] is True
+    finally:
+        for e in (env, lone, fixed):
+            e.close()
 
 
 def test_env_config_and_lerobot_factory() -> None:
@@ -121,6 +149,8 @@ def test_env_config_and_lerobot_factory() -> None:
     assert feats["action"].shape == (56,)
     assert feats["observation.images.head"].shape == (3, 24, 32)
     assert feats["observation.environment_state"].shape == (40,)
+    lowdim = make_env_config("dexteleop", task="stir_in_cup", cameras={}, object_state=True)
+    assert env_to_policy_features(lowdim)["observation.environment_state"].shape == (54,)
     cfg.episode_length = 3
     envs = make_env(cfg, n_envs=1, use_async_envs=False)
     vec = envs["dexteleop"][0]

@@ -48,9 +48,26 @@ def test_user_flags_win_over_the_preset_and_own_flags_are_config_fields() -> Non
     assert k["steps"] == "7" and k["policy.type"] == "act"
     assert [flag_key(a) for a in args].count("steps") == 1
     assert k["policy.resize_shape"] == "[32,32]"  # from the preset
-    assert set(TRAIN_PRESETS) == {"gpu", "cpu_small", "cpu_tiny"}
+    assert set(TRAIN_PRESETS) == {"gpu", "cpu_small", "cpu_lowdim", "cpu_tiny"}
     cfg = _parse(["--dataset.repo_id=local/x", "--preset=cpu_tiny", "--tactile=false"])
     assert cfg.tactile is False and cfg.preset == "cpu_tiny" and cfg.steps == 4
+
+
+def test_low_dimensional_preset_parses_into_a_ddim_policy_without_cameras() -> None:
+    cfg = _parse(
+        [
+            "--dataset.repo_id=local/x",
+            "--preset=cpu_lowdim",
+            "--cameras=false",
+            "--object_state=true",
+        ]
+    )
+    assert cfg.cameras is False and cfg.object_state is True and cfg.tactile is True
+    p = cfg.policy
+    assert p.noise_scheduler_type == "DDIM" and p.num_inference_steps == 10
+    assert tuple(p.down_dims) == (64, 128, 256) and cfg.batch_size == 64
+    # LeRobot's own check: the last frames dropped leave a full action chunk.
+    assert p.drop_n_last_frames == p.horizon - p.n_action_steps - p.n_obs_steps + 1
 
 
 def test_checkpoint_runs_keep_their_policy_type() -> None:

@@ -137,6 +137,26 @@ def test_bad_config_is_rejected() -> None:
         DexTeleopBimanualConfig(cameras={"belly": SimCameraConfig()})
     with pytest.raises(ConfigError, match=r"left_arm\.host is empty"):
         DexTeleopBimanual(_config(backend="real")).connect()
+    with pytest.raises(ConfigError, match=r"object_state=true needs .*backend='real'"):
+        DexTeleopBimanualConfig(backend="real", task="ball_assembly", object_state=True)
+    with pytest.raises(ConfigError, match=r"object_state=true needs .*task=None"):
+        DexTeleopBimanualConfig(object_state=True)
+
+
+def test_object_state_adds_the_objects_pose_to_the_observation() -> None:
+    """Privileged simulation state, off by default: the ball body's pose, read each tick."""
+    from dexteleop.tasks import object_pose_names
+
+    keys = object_pose_names("ball_assembly")
+    with DexTeleopBimanual(_config(task="ball_assembly")) as plain:
+        assert not set(keys) & set(plain.get_observation())
+    with DexTeleopBimanual(_config(task="ball_assembly", object_state=True)) as robot:
+        assert set(keys) <= set(robot.observation_features)
+        d = robot.sim.data
+        ball = robot.sim.model.body("ball").id
+        obs = robot.get_observation()
+        np.testing.assert_array_equal([obs[k] for k in keys[:3]], d.xpos[ball])
+        np.testing.assert_array_equal([obs[k] for k in keys[3:]], d.xquat[ball])
 
 
 class _MassOnFingertip:

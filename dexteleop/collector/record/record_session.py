@@ -27,7 +27,7 @@ from dexteleop.collector.record.status_line import StatusLine
 from dexteleop.configs.residual import ResidualConfig
 from dexteleop.datasets.dataset_schema import DatasetSchema
 from dexteleop.datasets.episode_writer import EpisodeWriter, SavedEpisode
-from dexteleop.datasets.ffmpeg_log import set_ffmpeg_log_level
+from dexteleop.datasets.ffmpeg_log import quiet_libraries
 from dexteleop.datasets.hub_push import HubPushError, push_dataset
 from dexteleop.errors import ConfigError, RecordingError
 
@@ -140,7 +140,7 @@ def _record(
     root = cfg.dataset.resolved_root()
     listener = writer = rec = viewer = None
     if not cfg.verbose:
-        _quiet_libraries()
+        quiet_libraries()
     try:
         if not robot.is_connected:
             robot.connect()
@@ -192,18 +192,6 @@ def _record(
     if cfg.dataset.push_to_hub:
         _push(cfg, root)
     return summary
-
-
-def _quiet_libraries() -> None:
-    """Silence libx264's per-stream statistics and the Hugging Face datasets progress bars
-    LeRobot shows at every episode save."""
-    set_ffmpeg_log_level("error")
-    try:
-        import datasets  # LeRobot's dataset backend
-
-        datasets.disable_progress_bars()
-    except ImportError:
-        pass
 
 
 def _open_viewer(

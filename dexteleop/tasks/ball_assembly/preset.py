@@ -30,9 +30,10 @@ class BallAssemblyPreset:
             (< ``ball_radius``); the ring sits on top of the pedestal.
         holder_lip_height: height of the socket ring [m].
         ball: mass and friction ranges (a slippery ball: low sliding friction).
-        position_jitter: half-width of a uniform per-trial shift of the ball start in x
-            and y [m]; 0 keeps the start identical across trials, as trajectory replay
-            needs.
+        position_jitter: half-width of the uniform shift of the ball start in x and y [m],
+            drawn per trial when the trial varies the start (``set_trial(...,
+            vary_start=True)``: demonstrations for policy learning). 3 cm: the ball is put
+            down by hand on a marked spot. Trajectory replay keeps the nominal start.
         stages: the stage detector's thresholds (lift, hold, drop, placement).
     """
 
@@ -53,7 +54,7 @@ class BallAssemblyPreset:
             contact=ObjectContact(torsional=0.003, rolling=0.001),
         )
     )
-    position_jitter: float = 0.0
+    position_jitter: float = 0.03
     stages: BallAssemblyThresholds = field(default_factory=BallAssemblyThresholds)
 
     def __post_init__(self) -> None:
