@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import logging
+import multiprocessing
 import os
 import shutil
 import time
@@ -131,7 +132,10 @@ class DemonstrationCollector:
         if workers == 1:
             shards = [collect_shard(*jobs[0])]
         else:
-            with ProcessPoolExecutor(workers) as pool:
+            # Spawned, not forked: a fork of a process with threads (torch's, a test
+            # runner's) can inherit a held lock and hang.
+            spawn = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(workers, mp_context=spawn) as pool:
                 shards = list(pool.map(collect_shard, *zip(*jobs, strict=True)))
         kept = sum(len(s.kept) for s in shards)
         if kept < opts.num_demonstrations:

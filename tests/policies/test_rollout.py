@@ -61,8 +61,8 @@ def test_rollout_cli_records_trials_with_the_residual(
     )
     records = read_episode_records(root)
     assert [r["extra"]["trial"] for r in records] == [
-        {"index": 4, "seed": 3},
-        {"index": 5, "seed": 3},
+        {"index": 4, "seed": 3, "vary_start": True},
+        {"index": 5, "seed": 3, "vary_start": True},
     ]
     assert "stages" in records[0]["extra"] and "sim_task" in records[0]["extra"]
     summary = json.loads((root / ROLLOUT_JSON).read_text())
