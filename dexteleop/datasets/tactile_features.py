@@ -58,6 +58,11 @@ def environment_sources(tactile: bool, object_state: bool) -> tuple[str, ...]:
     return (TACTILE_SOURCES if tactile else ()) + ((OBJECT_POSE,) if object_state else ())
 
 
+def environment_dim(tactile: bool, object_pose_dim: int) -> int:
+    """Length of ``observation.environment_state``: 40 with tactile, plus the poses."""
+    return TACTILE_DIM * tactile + object_pose_dim
+
+
 def environment_vector(
     force: Any, activation: Any, object_pose: Any, tactile: bool, object_state: bool
 ) -> NDArray[np.float32]:

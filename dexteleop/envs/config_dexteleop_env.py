@@ -21,7 +21,7 @@ from lerobot.configs import FeatureType, PolicyFeature
 from lerobot.envs.configs import EnvConfig
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_IMAGES, OBS_STATE, OBS_STR
 
-from dexteleop.datasets.tactile_features import TACTILE_DIM
+from dexteleop.datasets.tactile_features import environment_dim
 from dexteleop.envs.dexteleop_env import (
     ACTIVATION_KEY,
     CONTACT_KEY,
@@ -104,7 +104,7 @@ class DexTeleopEnvConfig(EnvConfig):
                 f"from {CAMERA_NAMES}"
             )
         pose_dim = len(object_pose_names(self.task)) if self.object_state else 0
-        env_dim = TACTILE_DIM * self.tactile_state + pose_dim
+        env_dim = environment_dim(self.tactile_state, pose_dim)
         self.features = {
             ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(NUM_JOINTS,)),
             STATE_KEY: PolicyFeature(type=FeatureType.STATE, shape=(NUM_JOINTS,)),

@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dexteleop.configs.residual import ResidualConfig
-from dexteleop.datasets.tactile_features import TACTILE_DIM, environment_vector
+from dexteleop.datasets.tactile_features import environment_dim, environment_vector
 from dexteleop.errors import ConfigError
 from dexteleop.models.bimanual_constants import JOINT_KEYS, NUM_FINGERTIPS, NUM_JOINTS
 from dexteleop.residual.contact_state import ContactState, readings_from_observation
@@ -121,7 +121,7 @@ class DexTeleopEnv(gym.Env):
         self.last_robot_observation: dict[str, Any] = {}
         self._renderer: Any = None
         pose_dim = len(self.robot.object_pose_keys)
-        env_dim = TACTILE_DIM * self.tactile_state + pose_dim
+        env_dim = environment_dim(self.tactile_state, pose_dim)
         obs_spaces: dict[str, gym.Space] = {
             STATE_KEY: _box(NUM_JOINTS),
             FORCE_KEY: _box(3 * NUM_FINGERTIPS),

@@ -46,7 +46,7 @@ from dexteleop.tracking.mcap.mcap_stream_reader import McapStreamReader
 COMMAND_TOPIC = "/teleop/command"
 # Time a recording may run past the script per attempt of a grasp (a retry's detour and
 # the phases it repeats) [s].
-RETRY_ALLOWANCE_S = 6.0
+_RETRY_ALLOWANCE_S = 6.0
 
 
 # The robot's fingertip-force hold (``robot.safety``) protects hardware; it is part of no
@@ -156,6 +156,14 @@ def operator_fingerprint(
     return h.hexdigest()[:16]
 
 
+def scripted_tick_cap(source: Any, imperfections: OperatorImperfections, fps: int) -> int:
+    """Ticks a scripted episode may last: the script's length plus an allowance for each
+    retry the operator may make (retries and waits make it longer than the script)."""
+    return round(
+        fps * (source.script.duration + _RETRY_ALLOWANCE_S * (1 + imperfections.max_retries))
+    )
+
+
 def record_scripted(
     task: str,
     seed: int,
@@ -197,11 +205,8 @@ def record_scripted(
         source = teleop.source
         source.imperfections = imperfections
         source.reset()  # rewind the stream: the new errors apply from the first sample
-        # The episode lasts until the operator is done (retries and waits make it longer
-        # than the script) and the tail has passed, at most a cap.
-        cap = round(
-            fps * (source.script.duration + RETRY_ALLOWANCE_S * (1 + imperfections.max_retries))
-        )
+        # The episode lasts until the operator is done and the tail has passed, at most a cap.
+        cap = scripted_tick_cap(source, imperfections, fps)
         if max_ticks is not None:
             cap = min(cap, max_ticks)
         tail = round(fps * tail_s)

@@ -254,7 +254,7 @@ def run_attempt(
     """One demonstration attempt, recorded into the writer's open episode (``writer``
     None: not recorded); returns the stages passed, the ticks run and the episode's
     metadata."""
-    from dexteleop.evaluation.nominal_trajectory import RETRY_ALLOWANCE_S
+    from dexteleop.evaluation.nominal_trajectory import scripted_tick_cap
     from dexteleop.tasks.scripted_task_operator import show_scene
 
     task = robot.sim.task
@@ -265,9 +265,7 @@ def run_attempt(
     source = teleop.source
     source.imperfections = imperfections
     source.reset()  # the imperfections apply from the first sample
-    # As the evaluation's recording: the script's length plus time for each retry.
-    retry_s = RETRY_ALLOWANCE_S * (1 + imperfections.max_retries)
-    cap = round(opts.fps * (source.script.duration + retry_s))
+    cap = scripted_tick_cap(source, imperfections, opts.fps)  # as the evaluation's recording
     tail = max(round(opts.fps * opts.tail_s), 1)
     ticks = 0
     while ticks < cap and tail > 0:

@@ -9,6 +9,7 @@ and turns one gym observation into one 56-joint action, through LeRobot's
 from __future__ import annotations
 
 import json
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -68,7 +69,7 @@ class PolicyRunner:
         cfg.pretrained_path = Path(path)
         return cls(cfg)
 
-    @property
+    @cached_property
     def training_info(self) -> dict[str, Any]:
         """The checkpoint's ``dexteleop_training.json`` (how its inputs were built); empty
         for a checkpoint ``dexteleop-train`` did not write."""

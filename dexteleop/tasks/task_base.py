@@ -127,11 +127,6 @@ class TaskBase(ABC):
         """The (index, seed) set for the next reset, or ``None`` for nominal."""
         return self._trial
 
-    @property
-    def vary_start(self) -> bool:
-        """Whether the next reset draws the start poses (see :meth:`set_trial`)."""
-        return self._vary_start
-
     def trial_physics(self) -> TrialPhysics:
         """The physics the last reset applied (nominal before any reset)."""
         return self._physics
