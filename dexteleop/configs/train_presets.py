@@ -10,9 +10,9 @@ them first; any flag given on the command line replaces the preset's value for t
   images, 60 steps: minutes on a free CPU core).
 - ``cpu_tiny``: the test scale (a few steps, seconds on one CPU core).
 - ``cpu_lowdim``: the low-dimensional route on a CPU (with ``--cameras=false
-  --object_state=true``): a (64, 128, 256) U-Net (about 4 M parameters), batch 64, 5000
-  steps, DDIM sampling in 10 steps; about 0.2-0.35 s a step on one or two cores, so
-  20-30 minutes.
+  --object_state=true``): a (64, 128, 256) U-Net (about 4 M parameters) that predicts the
+  action chunk, batch 64, 5000 steps, DDIM sampling in 10
+  steps; about 0.19 s a step on two cores (15 minutes), 0.35 s on one.
 
 Every preset uses MIN_MAX normalisation for the tactile environment state (LeRobot's
 diffusion defaults leave ``ENV`` features unnormalised, and forces are in newtons).
@@ -70,6 +70,12 @@ TRAIN_PRESETS: dict[str, tuple[str, ...]] = {
         "--policy.num_train_timesteps=100",
         "--policy.noise_scheduler_type=DDIM",
         "--policy.num_inference_steps=10",
+        # The U-Net predicts the action chunk, not the noise: at this width (64 channels
+        # for 56 action dimensions) noise prediction did not learn. Measured on the
+        # 200-demonstration set (studies/policies/README.md): after 400 steps, sampled
+        # chunks off by 1.31 (normalised squared error; the chunks' own variance is 0.21)
+        # with noise prediction, 0.004 with sample prediction.
+        "--policy.prediction_type=sample",
         "--policy.optimizer_lr=3e-4",
         "--policy.scheduler_warmup_steps=200",
         "--batch_size=64",

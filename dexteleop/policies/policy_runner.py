@@ -3,7 +3,9 @@
 Loads a checkpoint's ``pretrained_model`` folder the way ``lerobot-eval`` does (the
 policy class from its config, ``from_pretrained``, the saved pre- and post-processors)
 and turns one gym observation into one 56-joint action, through LeRobot's
-``preprocess_observation``: the same path ``lerobot-eval`` takes.
+``preprocess_observation``: the same path ``lerobot-eval`` takes. A checkpoint trained on
+relative arm actions (``--relative_actions=true``) gets the arm joints measured at each
+chunk's first observation added back to every action of that chunk.
 """
 
 from __future__ import annotations
@@ -17,7 +19,10 @@ import numpy as np
 import torch
 from numpy.typing import NDArray
 
+from dexteleop.envs.dexteleop_env import STATE_KEY
 from dexteleop.errors import ConfigError
+from dexteleop.models.bimanual_constants import NUM_JOINTS
+from dexteleop.policies.relative_actions import RELATIVE_ACTIONS, RELATIVE_JOINTS, relative_mask
 
 
 class PolicyRunner:
@@ -38,6 +43,7 @@ class PolicyRunner:
         self.config = config
         self.policy = get_policy_class(config.type).from_pretrained(path, config=config)
         self.policy.eval()
+        self._reference: NDArray[np.float64] | None = None  # joints the chunk is relative to
         self.preprocessor, self.postprocessor = make_pre_post_processors(
             config,
             pretrained_path=path,
@@ -88,21 +94,52 @@ class PolicyRunner:
         """Whether the policy conditions on the simulated objects' poses."""
         return bool(self.training_info.get("object_state", False))
 
+    @property
+    def uses_relative_actions(self) -> bool:
+        """Whether some of the policy's actions are relative to the measured joints."""
+        return bool(self.training_info.get(RELATIVE_ACTIONS, False))
+
+    @cached_property
+    def relative_mask(self) -> NDArray[np.float64]:
+        """(56,) 1.0 for the joints whose actions are relative, else 0."""
+        if not self.uses_relative_actions:
+            return np.zeros(NUM_JOINTS)
+        return relative_mask(self.training_info.get(RELATIVE_JOINTS))
+
     def reset(self) -> None:
         """Start an episode (clears the policy's observation and action queues)."""
         self.policy.reset()
+        self._reference = None
 
     def act(self, observation: dict[str, Any], task: str = "") -> NDArray[np.float64]:
         """The action (56,) [rad] for one (unbatched) gym observation of the environment."""
         from lerobot.envs.utils import preprocess_observation
 
+        relative = self.uses_relative_actions
+        if relative and self._starts_chunk():
+            self._reference = np.asarray(observation[STATE_KEY], dtype=np.float64).reshape(-1)
         batch = preprocess_observation(_batched(observation))
         batch["task"] = [task]
         batch = self.preprocessor(batch)
         with torch.inference_mode():
             action = self.policy.select_action(batch)
         action = self.postprocessor(action)
-        return action[0].to("cpu").numpy().astype(np.float64)
+        out = action[0].to("cpu").numpy().astype(np.float64)
+        if relative:
+            assert self._reference is not None  # set by the chunk's first call
+            out = out + self.relative_mask * self._reference
+        return out
+
+    def _starts_chunk(self) -> bool:
+        """Whether the next ``select_action`` samples a new chunk (its action queue is
+        empty): the chunk is relative to the joints observed now."""
+        queues = getattr(self.policy, "_queues", None)
+        if not isinstance(queues, dict) or "action" not in queues:
+            raise ConfigError(
+                f"a relative-action checkpoint needs a policy with an action queue "
+                f"(diffusion); got {type(self.policy).__name__}"
+            )
+        return len(queues["action"]) == 0
 
 
 def _batched(observation: dict[str, Any]) -> dict[str, Any]:

@@ -10,7 +10,8 @@ are used as they are, ``lerobot.scripts.lerobot_train.train``):
   ``--tactile_images`` (the fingertip deformation maps as one mosaic image,
   ``observation.images.tactile``, :mod:`dexteleop.policies.tactile_images`),
   ``--object_state`` (the simulated objects' poses appended to the environment state:
-  the low-dimensional route), ``--preset``
+  the low-dimensional route), ``--relative_actions`` (action chunks relative to the
+  measured joints, :mod:`dexteleop.policies.relative_actions`), ``--preset``
   (training flags for a known scale, ``dexteleop.configs.train_presets``) and
   ``--merged_dir``;
 - :func:`train_args`: the defaults (``--policy.type=diffusion``; ``--policy.device=cuda``
@@ -41,6 +42,7 @@ from dexteleop.datasets.tactile_features import ENV_STATE, TACTILE_NAMES, enviro
 from dexteleop.errors import ConfigError
 from dexteleop.policies.dataset_merge import merge_datasets, parse_list_flag, without_cameras
 from dexteleop.policies.in_memory_frames import InMemoryFrames
+from dexteleop.policies.relative_actions import RELATIVE_ACTIONS, RELATIVE_JOINTS
 from dexteleop.policies.tactile_images import MOSAIC_GRID, TACTILE_IMAGE
 from dexteleop.policies.tactile_view import TactileTrainingView
 from dexteleop.policies.train_options import TrainOptions
@@ -124,7 +126,10 @@ def listed_datasets(cfg: DexTeleopTrainConfig) -> list[tuple[str, str | None]] |
 
 @contextmanager
 def tactile_training_datasets(
-    tactile: bool, tactile_images: bool = False, object_state: bool = False
+    tactile: bool,
+    tactile_images: bool = False,
+    object_state: bool = False,
+    relative_actions: bool = False,
 ) -> Iterator[list[TactileTrainingView]]:
     """While active, LeRobot's training builds its datasets through the tactile view;
     yields the list of the training views built."""
@@ -143,19 +148,22 @@ def tactile_training_datasets(
         # Without videos the whole dataset fits in memory: LeRobot's items, ~30x faster.
         if not train.meta.video_keys:
             train = InMemoryFrames(train)
-        view = TactileTrainingView(train, tactile, tactile_images, object_state)
+        view = TactileTrainingView(train, tactile, tactile_images, object_state, relative_actions)
         built.append(view)
         logger.info(
             "dexteleop training view: tactile=%s, tactile_images=%s, object_state=%s, "
-            "policy inputs %s",
+            "relative_actions=%s, policy inputs %s",
             tactile,
             tactile_images,
             object_state,
+            relative_actions,
             [k for k in view.meta.features if k.startswith("observation.")],
         )
         if evaluation is None:
             return view, None
-        return view, TactileTrainingView(evaluation, tactile, tactile_images, object_state)
+        return view, TactileTrainingView(
+            evaluation, tactile, tactile_images, object_state, relative_actions
+        )
 
     lerobot_train.make_train_eval_datasets = make
     try:
@@ -180,6 +188,8 @@ def write_training_info(
     info = {
         "tactile": tactile,
         "object_state": OBJECT_POSE in sources,
+        RELATIVE_ACTIONS: bool(view.relative_actions) if view is not None else False,
+        RELATIVE_JOINTS: list(view.relative_joints) if view is not None else [],
         "environment_state": (
             {"key": ENV_STATE, "sources": list(sources), "names": list(names)} if sources else None
         ),
@@ -207,6 +217,8 @@ def train(cfg: DexTeleopTrainConfig) -> Path:
     """Train as ``dexteleop-train`` does; returns the run's output folder."""
     from lerobot.scripts import lerobot_train
 
+    if cfg.relative_actions:
+        _check_relative_actions(cfg)
     listed = listed_datasets(cfg)
     if listed is not None:
         repo_id, root = merge_datasets(
@@ -225,7 +237,9 @@ def train(cfg: DexTeleopTrainConfig) -> Path:
     # lerobot_train.train is wrapped by LeRobot's CLI parser, which parses sys.argv again
     # unless it is given a TrainPipelineConfig exactly (not a subclass): call it unwrapped.
     run = getattr(lerobot_train.train, "__wrapped__", lerobot_train.train)
-    with tactile_training_datasets(cfg.tactile, cfg.tactile_images, cfg.object_state) as views:
+    with tactile_training_datasets(
+        cfg.tactile, cfg.tactile_images, cfg.object_state, cfg.relative_actions
+    ) as views:
         run(cfg)
     out = Path(cfg.output_dir)
     size = views[0].meta.tactile_image_size if views else None
@@ -233,3 +247,19 @@ def train(cfg: DexTeleopTrainConfig) -> Path:
     for path in write_training_info(out, cfg.tactile, datasets, size, view):
         logger.info("wrote %s", path)
     return out
+
+
+def _check_relative_actions(cfg: DexTeleopTrainConfig) -> None:
+    """Relative chunks need dexteleop's runner to add the state back: refuse the paths
+    that would send them as absolute joint targets."""
+    if cfg.policy is not None and cfg.policy.type != "diffusion":
+        raise ConfigError(
+            f"--relative_actions=true with --policy.type={cfg.policy.type}; expected "
+            "diffusion (dexteleop's policy runner adds the state back per diffusion chunk)"
+        )
+    if cfg.env is not None:
+        raise ConfigError(
+            "--relative_actions=true with --env.type=...: LeRobot's evaluation during "
+            "training would send the relative actions as joint targets; train without "
+            "--env and evaluate the checkpoint with dexteleop-rollout"
+        )

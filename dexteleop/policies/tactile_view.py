@@ -11,6 +11,9 @@ written) and exposes, besides the joints and cameras, up to two derived keys:
 - ``observation.images.tactile`` (``tactile_images``): the ten fingertip deformation maps
   as one mosaic image (:mod:`dexteleop.policies.tactile_images`).
 
+With ``relative_actions`` the arm actions of the chunk are relative to the current
+measured joints (:mod:`dexteleop.policies.relative_actions`), and so are their statistics.
+
 The raw ``observation.tactile.*`` and ``observation.sim.*`` keys are removed from the
 view, so the policy's ``input_features`` are exactly what it conditions on. With all off
 the view drops the tactile data altogether: the same policy, without tactile input.
@@ -21,6 +24,7 @@ from __future__ import annotations
 import copy
 from typing import Any
 
+import numpy as np
 import torch
 
 from dexteleop.datasets.dataset_schema import (
@@ -38,6 +42,7 @@ from dexteleop.datasets.tactile_features import (
     environment_state_stats,
 )
 from dexteleop.errors import ConfigError
+from dexteleop.policies.relative_actions import ARM_JOINTS, relative_action_stats, relative_mask
 from dexteleop.policies.tactile_images import (
     MOSAIC_SIZE,
     TACTILE_IMAGE,
@@ -46,6 +51,8 @@ from dexteleop.policies.tactile_images import (
 )
 
 SIM_PREFIX = "observation.sim."
+STATE = "observation.state"
+ACTION = "action"
 _HIDDEN_PREFIXES = (TACTILE_PREFIX, SIM_PREFIX)
 
 
@@ -67,9 +74,12 @@ class TactileMetadata:
         tactile: bool,
         tactile_images: bool = False,
         object_state: bool = False,
+        action_stats: dict[str, Any] | None = None,
     ) -> None:
         features = {k: v for k, v in meta.features.items() if not k.startswith(_HIDDEN_PREFIXES)}
         stats = {k: v for k, v in (meta.stats or {}).items() if not k.startswith(_HIDDEN_PREFIXES)}
+        if action_stats is not None:
+            stats[ACTION] = action_stats
         if tactile:
             missing = [k for k in TACTILE_SOURCES if k not in meta.features]
             if missing:
@@ -166,6 +176,9 @@ class TactileTrainingView(torch.utils.data.Dataset):
         tactile_images: expose the deformation maps as ``observation.images.tactile``
             (items: ``(n_obs_steps, 3, H, W)``, of the decoded maps' dtype: float in
             [0, 1], or uint8 as LeRobot's training decodes them).
+        relative_actions: each item's arm actions minus its current ``observation.state``
+            (the last observation step; the hands' stay absolute); the action statistics
+            are those of these chunks over the whole dataset.
     """
 
     def __init__(
@@ -174,12 +187,17 @@ class TactileTrainingView(torch.utils.data.Dataset):
         tactile: bool = True,
         tactile_images: bool = False,
         object_state: bool = False,
+        relative_actions: bool = False,
     ) -> None:
         self.dataset = dataset
         self.tactile = tactile
         self.tactile_images = tactile_images
         self.object_state = object_state
-        self.meta = TactileMetadata(dataset.meta, tactile, tactile_images, object_state)
+        self.relative_actions = relative_actions
+        self.relative_joints: tuple[str, ...] = ARM_JOINTS if relative_actions else ()
+        self._mask = torch.as_tensor(relative_mask(self.relative_joints), dtype=torch.float32)
+        stats = _relative_action_stats(dataset, self._mask.numpy()) if relative_actions else None
+        self.meta = TactileMetadata(dataset.meta, tactile, tactile_images, object_state, stats)
 
     def __len__(self) -> int:
         return len(self.dataset)
@@ -201,6 +219,10 @@ class TactileTrainingView(torch.utils.data.Dataset):
             pad = item.get(f"{DEFORM_IMAGE_KEYS[0]}_is_pad")
             if pad is not None:
                 out[f"{TACTILE_IMAGE}_is_pad"] = pad
+        if self.relative_actions:
+            state = item[STATE]
+            current = state[-1] if state.ndim == 2 else state
+            out[ACTION] = item[ACTION] - self._mask.to(current.dtype) * current
         return out
 
     def __getattr__(self, name: str) -> Any:
@@ -211,6 +233,9 @@ class TactileTrainingView(torch.utils.data.Dataset):
             "tactile",
             "tactile_images",
             "object_state",
+            "relative_actions",
+            "relative_joints",
+            "_mask",
         ):
             raise AttributeError(name)
         return getattr(self.dataset, name)
@@ -218,5 +243,32 @@ class TactileTrainingView(torch.utils.data.Dataset):
     def __repr__(self) -> str:
         return (
             f"TactileTrainingView(tactile={self.tactile}, tactile_images={self.tactile_images}, "
-            f"object_state={self.object_state}, dataset={self.dataset!r})"
+            f"object_state={self.object_state}, relative_actions={self.relative_actions}, "
+            f"dataset={self.dataset!r})"
         )
+
+
+def _relative_action_stats(dataset: Any, mask: np.ndarray) -> dict[str, Any]:
+    """Statistics of the (partly) relative action chunks over every frame of ``dataset``."""
+    deltas = getattr(dataset, "delta_indices", None) or getattr(
+        getattr(dataset, "reader", None), "delta_indices", None
+    )
+    offsets = (deltas or {}).get(ACTION)
+    if not offsets:
+        raise ConfigError(
+            "relative actions need the action chunk's frame offsets (LeRobot's "
+            f"delta_timestamps for {ACTION!r}); the dataset has {sorted(deltas or {})}"
+        )
+    columns = getattr(dataset, "columns", None)  # InMemoryFrames holds every column
+    if columns is None:
+        columns = dataset.hf_dataset.with_format("numpy").select_columns(
+            [ACTION, STATE, "episode_index"]
+        )[:]
+    # Only these: the recorded action's other statistics (quantiles) are of absolute targets.
+    return relative_action_stats(
+        np.asarray(columns[ACTION]),
+        np.asarray(columns[STATE]),
+        np.asarray(columns["episode_index"]),
+        offsets,
+        mask,
+    )

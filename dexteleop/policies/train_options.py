@@ -26,6 +26,9 @@ class TrainOptions:
             (after the tactile state): simulation-only privileged state for the
             low-dimensional route; the dataset needs ``observation.sim.object_pose``
             (recorded with ``--robot.object_state=true``, as ``dexteleop-collect`` does).
+        relative_actions: train on action chunks relative to the current measured joints
+            (``dexteleop.policies.relative_actions``; diffusion only, evaluated with
+            ``dexteleop-rollout``, which adds the state back).
         cameras: train on the recorded cameras; ``false`` is the low-dimensional route
             (joints and ``observation.environment_state`` only), trained on a copy of the
             dataset without its videos (made once, kept in ``merged_dir``).
@@ -38,6 +41,7 @@ class TrainOptions:
     tactile: bool = True
     tactile_images: bool = False
     object_state: bool = False
+    relative_actions: bool = False
     cameras: bool = True
     preset: str | None = None
     merged_dir: Path = Path("outputs/datasets")

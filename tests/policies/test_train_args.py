@@ -66,6 +66,7 @@ def test_low_dimensional_preset_parses_into_a_ddim_policy_without_cameras() -> N
     p = cfg.policy
     assert p.noise_scheduler_type == "DDIM" and p.num_inference_steps == 10
     assert tuple(p.down_dims) == (64, 128, 256) and cfg.batch_size == 64
+    assert p.prediction_type == "sample"  # noise prediction did not learn at this width
     # LeRobot's own check: the last frames dropped leave a full action chunk.
     assert p.drop_n_last_frames == p.horizon - p.n_action_steps - p.n_obs_steps + 1
 
