@@ -112,6 +112,9 @@ class DexTeleopBimanual(Robot):
         self._forces_fresh = False  # a tactile reading was taken since the last command
         self._fault: str | None = None
         self._safety_log: list[dict[str, Any]] = []
+        # Safety events under way: (kind, side) -> commands they have lasted. A hold lasts
+        # many ticks; the log says when it starts and ends, the MCAP log has every tick.
+        self._ongoing: dict[tuple[str, str], int] = {}
         self._home = np.zeros(NUM_JOINTS)
 
     # ----------------------------------------------------------------- features
@@ -302,6 +305,7 @@ class DexTeleopBimanual(Robot):
         self.backend.reset()
         self.limiter.reset(self.backend.joint_positions())
         self._last_forces = None
+        self._ongoing.clear()
         self._start_stage_tracking()
 
     def scene_layout(self) -> dict[str, NDArray[np.float64]] | None:
@@ -451,6 +455,7 @@ class DexTeleopBimanual(Robot):
         safe, events = self.safety.check(prev, limited, self._last_forces)
         for e in events:
             self._log_safety(e.kind, e.side, e.value, e.detail)
+        self._track_ongoing({(e.kind, e.side) for e in events})
         if events:
             self.limiter.previous = safe.copy()
         self._pace()
@@ -458,7 +463,9 @@ class DexTeleopBimanual(Robot):
         return safe
 
     def _log_safety(self, kind: str, side: str, value: float, detail: str) -> None:
-        if kind in ("fault", "force_hold", "workspace", "arm_distance"):
+        if (kind, side) in self._ongoing:
+            logger.debug("%s: %s", kind, detail)  # said when it started
+        elif kind in ("fault", "force_hold", "workspace", "arm_distance"):
             logger.warning("%s: %s", kind, detail)
         else:
             logger.info("%s: %s", kind, detail)
@@ -471,6 +478,16 @@ class DexTeleopBimanual(Robot):
                 "detail": detail,
             }
         )
+
+    def _track_ongoing(self, now: set[tuple[str, str]]) -> None:
+        """Count the commands each event has lasted; say when one ends."""
+        for key in list(self._ongoing):
+            if key not in now:
+                kind, side = key
+                n = self._ongoing.pop(key)
+                logger.info("%s on the %s side ended after %d commands", kind, side, n)
+        for key in now:
+            self._ongoing[key] = self._ongoing.get(key, 0) + 1
 
     def hardware_fault(self) -> str | None:
         """The arms' current fault (protective/emergency stop, lost link...), or None.

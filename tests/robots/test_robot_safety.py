@@ -196,3 +196,34 @@ def test_move_home_at_home_reports_no_move_and_sends_nothing() -> None:
         with _sent_targets(robot) as sent:
             assert robot.move_home() is False  # already home: nothing to do
         assert sent == []
+
+
+def test_a_hold_is_logged_when_it_starts_and_ends_and_recorded_every_tick(caplog) -> None:
+    # A fingertip-force hold lasts many ticks: one warning when it starts, one line when it
+    # ends, every held tick in the hardware log (the episode MCAP); a new episode's hold
+    # is announced again.
+    with DexTeleopBimanual(DexTeleopBimanualConfig(cameras={})) as robot:
+        check = robot.safety.check
+        held = {"ticks": 5}
+
+        def hold(q_prev, q_new, forces):
+            if held["ticks"] > 0:
+                held["ticks"] -= 1
+                return np.array(q_prev, float), [SafetyEvent("force_hold", "left", 45.0, "45 N")]
+            return check(q_prev, q_new, forces)
+
+        robot.safety.check = hold
+        q = robot.backend.joint_positions()
+        robot.drain_hardware_log()
+        with caplog.at_level("INFO", logger=dexteleop_bimanual.logger.name):
+            for _ in range(8):
+                robot.send_action(_action(q))
+            records = robot.drain_hardware_log()
+            held["ticks"] = 10
+            robot.send_action(_action(q))
+            robot.reset()  # mid-hold
+            robot.send_action(_action(q))
+        warnings = [r for r in caplog.records if r.levelname == "WARNING"]
+        assert [r.getMessage() for r in warnings] == ["force_hold: 45 N"] * 3
+        assert "force_hold on the left side ended after 5 commands" in caplog.text
+        assert [r["kind"] for r in records].count("force_hold") == 5
