@@ -16,11 +16,11 @@ the error of whole sampled chunks against the demonstrated ones.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 import torch
+from checkpoint_view import load_checkpoint_view
 
 
 def main() -> None:
@@ -30,32 +30,10 @@ def main() -> None:
     p.add_argument("--samples", type=int, default=256)
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args()
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-    from lerobot.policies import make_pre_post_processors
-    from lerobot.policies.diffusion.modeling_diffusion import DiffusionPolicy
-
     from dexteleop.models.bimanual_constants import JOINT_KEYS
-    from dexteleop.policies.in_memory_frames import InMemoryFrames
-    from dexteleop.policies.tactile_view import TactileTrainingView
 
-    policy = DiffusionPolicy.from_pretrained(a.policy)
-    policy.eval()
-    pre, _ = make_pre_post_processors(policy.config, pretrained_path=str(a.policy))
-    info = json.loads((a.policy / "dexteleop_training.json").read_text())
+    policy, pre, _, view = load_checkpoint_view(a.policy, a.dataset)
     cfg = policy.config
-    fps = 30.0
-    history = [i / fps for i in cfg.observation_delta_indices]
-    sources = ["observation.state", *(info["environment_state"] or {}).get("sources", [])]
-    windows = {key: history for key in sources}
-    windows["action"] = [i / fps for i in cfg.action_delta_indices]
-    ds = LeRobotDataset("local/noise_error", root=a.dataset, delta_timestamps=windows)
-    view = TactileTrainingView(
-        InMemoryFrames(ds),
-        info["tactile"],
-        False,
-        info.get("object_state", False),
-        info.get("relative_actions", False),
-    )
     rng = np.random.default_rng(a.seed)
     torch.manual_seed(a.seed)
     items = [view[int(i)] for i in rng.integers(0, len(view), a.samples)]

@@ -14,11 +14,11 @@ data from how it fares in closed loop.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 import torch
+from checkpoint_view import load_checkpoint_view
 
 
 def main() -> None:
@@ -28,33 +28,12 @@ def main() -> None:
     p.add_argument("--episodes", type=int, default=3)
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args()
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-    from lerobot.policies import make_pre_post_processors
-    from lerobot.policies.diffusion.modeling_diffusion import DiffusionPolicy
     from safetensors.torch import load_file
 
     from dexteleop.models.bimanual_constants import RIGHT_ARM
-    from dexteleop.policies.in_memory_frames import InMemoryFrames
-    from dexteleop.policies.tactile_view import TactileTrainingView
 
-    policy = DiffusionPolicy.from_pretrained(a.policy)
-    policy.eval()
-    pre, _ = make_pre_post_processors(policy.config, pretrained_path=str(a.policy))
-    info = json.loads((a.policy / "dexteleop_training.json").read_text())
+    policy, pre, frames, view = load_checkpoint_view(a.policy, a.dataset)
     cfg = policy.config
-    history = [i / 30.0 for i in cfg.observation_delta_indices]
-    sources = ["observation.state", *(info["environment_state"] or {}).get("sources", [])]
-    windows = {key: history for key in sources}
-    windows["action"] = [i / 30.0 for i in cfg.action_delta_indices]
-    ds = LeRobotDataset("local/chunk_error", root=a.dataset, delta_timestamps=windows)
-    frames = InMemoryFrames(ds)
-    view = TactileTrainingView(
-        frames,
-        info["tactile"],
-        False,
-        info.get("object_state", False),
-        info.get("relative_actions", False),
-    )
     # The unnormaliser's min-max span turns normalised errors into joint units [rad].
     (stats_file,) = a.policy.glob("policy_preprocessor_step_*_normalizer_processor.safetensors")
     stats = load_file(str(stats_file))
