@@ -30,10 +30,20 @@ def _collect(opts: CollectOptions) -> None:
         f"(yield {100 * report.yield_rate:.0f} %) in {report.wall_s:.0f} s: "
         f"{report.root.resolve()}"
     )
+    if not report.complete:
+        print(
+            f"dexteleop-collect: kept {report.num_demonstrations} of the "
+            f"{report.requested} requested before --max_attempts={opts.attempt_limit} ran "
+            "out; the dataset holds those (meta/dexteleop.json: collection.complete false). "
+            "Collect more with another --scene_seed and merge at training time.",
+            file=sys.stderr,
+        )
+        sys.exit(1)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``dexteleop-collect``; 0 on success (errors exit with 2)."""
+    """Entry point of ``dexteleop-collect``; 0 on success, 1 when the attempt cap ran out
+    before the count (the kept ones are merged), 2 on errors."""
     configure_logging()
     run_cli(
         "dexteleop-collect",

@@ -68,6 +68,12 @@ class CollectionReport:
     wall_s: float
     ticks: int
     shards: list[ShardReport]
+    requested: int
+
+    @property
+    def complete(self) -> bool:
+        """Whether the requested number was kept before the attempt cap."""
+        return self.num_demonstrations >= self.requested
 
     @property
     def yield_rate(self) -> float:
@@ -78,6 +84,8 @@ class CollectionReport:
         """The JSON summary of the collection."""
         return {
             "kept": self.num_demonstrations,
+            "requested": self.requested,
+            "complete": self.complete,
             "discarded": self.discarded,
             "attempts": self.attempts,
             "yield": round(self.yield_rate, 4),
@@ -117,7 +125,9 @@ class DemonstrationCollector:
         self.root = opts.resolved_root()
 
     def run(self) -> CollectionReport:
-        """Collect, merge and write the summary; returns the report."""
+        """Collect, merge and write the summary; returns the report (``complete`` False
+        when the attempt cap ran out first: the kept demonstrations are merged all the
+        same). Raises :class:`ConfigError` when none was kept."""
         opts = self.opts
         if self.root.exists():
             raise ConfigError(
@@ -138,13 +148,15 @@ class DemonstrationCollector:
             with ProcessPoolExecutor(workers, mp_context=spawn) as pool:
                 shards = list(pool.map(collect_shard, *zip(*jobs, strict=True)))
         kept = sum(len(s.kept) for s in shards)
-        if kept < opts.num_demonstrations:
-            # Keep what was collected for inspection, and say how far it got.
+        if kept == 0:
+            shutil.rmtree(shard_dir, ignore_errors=True)
             raise ConfigError(
-                f"kept {kept} of {opts.num_demonstrations} demonstrations in "
-                f"{opts.attempt_limit} attempts (shards left in {shard_dir}); raise "
-                "--max_attempts or lower --operator_scale"
+                f"kept 0 of {opts.num_demonstrations} demonstrations in "
+                f"{opts.attempt_limit} attempts; raise --max_attempts or lower "
+                "--operator_scale"
             )
+        # Short of the count (the attempt cap ran out): the kept ones are merged all the
+        # same, hours of collection are not left in shards, and the summary says so.
         merge_shards([s.root for s in shards if s.root is not None], self.root, opts.repo_id)
         shutil.rmtree(shard_dir, ignore_errors=True)
         report = CollectionReport(
@@ -155,6 +167,7 @@ class DemonstrationCollector:
             wall_s=time.perf_counter() - t0,
             ticks=sum(s.ticks for s in shards),
             shards=shards,
+            requested=opts.num_demonstrations,
         )
         info_path = self.root / "meta" / "dexteleop.json"
         info = json.loads(info_path.read_text())

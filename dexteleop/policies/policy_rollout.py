@@ -19,17 +19,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 
 from dexteleop.datasets.dataset_schema import DatasetSchema
 from dexteleop.datasets.episode_writer import EpisodeWriter
 from dexteleop.datasets.teleop_step import TeleopStep
-from dexteleop.envs.dexteleop_env import DexTeleopEnv
+from dexteleop.envs.dexteleop_env import ENV_STATE_KEY, DexTeleopEnv
 from dexteleop.errors import ConfigError
 from dexteleop.models.bimanual_constants import FINGERTIPS, NUM_FINGERTIPS
 from dexteleop.policies.policy_runner import PolicyRunner
 from dexteleop.policies.residual_safety_layer import ResidualSafetyLayer
 from dexteleop.policies.rollout_config import DexTeleopRolloutConfig
 from dexteleop.policies.stage_table import StageSuccess, format_stage_table, stage_success
+from dexteleop.policies.tactile_training import TRAINING_INFO
 
 logger = logging.getLogger(__name__)
 
@@ -80,6 +82,7 @@ def rollout(cfg: DexTeleopRolloutConfig) -> RolloutReport:
     """Run ``cfg.n_trials`` trials; returns the report (also written next to the dataset)."""
     if cfg.policy is None:
         raise ConfigError("no policy: pass --policy.path=<checkpoint>/pretrained_model")
+    torch.set_num_threads(cfg.threads)
     runner = PolicyRunner(cfg.policy)
     env = _make_env(cfg, runner)
     safety = ResidualSafetyLayer(cfg.residual) if cfg.residual.method != "none" else None
@@ -116,7 +119,7 @@ def rollout(cfg: DexTeleopRolloutConfig) -> RolloutReport:
 def _make_env(cfg: DexTeleopRolloutConfig, runner: Any) -> Any:
     """The environment, its ``environment_state`` built as the policy was trained on."""
     e = cfg.env
-    return DexTeleopEnv(
+    env = DexTeleopEnv(
         task=str(e.task),
         fps=e.fps,
         cameras=dict(e.cameras),
@@ -127,6 +130,20 @@ def _make_env(cfg: DexTeleopRolloutConfig, runner: Any) -> Any:
         tactile_state=runner.uses_tactile,
         object_state=runner.uses_object_state,
     )
+    feature = runner.config.env_state_feature
+    wanted = tuple(feature.shape) if feature is not None else None
+    space = env.observation_space.spaces.get(ENV_STATE_KEY)
+    built = tuple(space.shape) if space is not None else None
+    if wanted != built:
+        env.close()
+        raise ConfigError(
+            f"the policy expects observation.environment_state of shape {wanted}, the env "
+            f"would build {built} (tactile={runner.uses_tactile}, object_state="
+            f"{runner.uses_object_state}, from {runner.path / TRAINING_INFO}"
+            f"{'' if runner.training_info else ': missing'}); roll out a checkpoint "
+            "written by dexteleop-train"
+        )
+    return env
 
 
 def _open_writer(cfg: DexTeleopRolloutConfig, env: Any, root: Path, tactile: bool) -> Any:

@@ -52,6 +52,9 @@ class RolloutOptions:
         dataset: recording of the rollouts.
         label: row name in the results table (default: from the policy and residual).
         output_json: also write the summary here.
+        threads: CPU threads of the policy's inference (torch). The default 1: a chunk
+            is one small batch, and extra threads that share busy cores spin at every
+            layer (docs/policies.md, "Rollout cost").
     """
 
     n_trials: int = 10
@@ -60,8 +63,11 @@ class RolloutOptions:
     dataset: RolloutDatasetConfig = field(default_factory=RolloutDatasetConfig)
     label: str = ""
     output_json: Path | None = None
+    threads: int = 1
 
     def __post_init__(self) -> None:
+        if self.threads < 1:
+            raise ConfigError(f"threads={self.threads}; expected >= 1")
         if self.n_trials < 1:
             raise ConfigError(f"n_trials={self.n_trials}; expected >= 1")
         if self.first_trial < 0:

@@ -34,6 +34,7 @@ from typing import Any
 
 from lerobot import policies  # noqa: F401  (registers the policy types: --policy.type=...)
 from lerobot.configs.train import TrainPipelineConfig
+from lerobot.utils.constants import PRETRAINED_MODEL_DIR
 
 import dexteleop.envs  # noqa: F401  (registers --env.type=dexteleop)
 from dexteleop.configs.train_presets import NORMALIZATION, train_preset
@@ -172,20 +173,20 @@ def tactile_training_datasets(
         lerobot_train.make_train_eval_datasets = original
 
 
-def write_training_info(
-    output_dir: Path,
+def training_info(
     tactile: bool,
     datasets: Any,
     tactile_image_size: tuple[int, int] | None = None,
     view: TactileTrainingView | None = None,
-) -> list[Path]:
-    """Write :data:`TRAINING_INFO` into every checkpoint's ``pretrained_model`` folder;
+) -> dict[str, Any]:
+    """The content of :data:`TRAINING_INFO`: how the checkpoint's inputs were built.
+
     ``tactile_image_size`` (height, width) [px] of the tactile mosaic, None without it;
     ``view``: the training view (its environment-state sources and names)."""
     meta = view.meta if view is not None else None
     sources = meta.sources if meta is not None else environment_sources(tactile, False)
     names = meta.environment_names if meta is not None else (TACTILE_NAMES if tactile else ())
-    info = {
+    return {
         "tactile": tactile,
         "object_state": OBJECT_POSE in sources,
         RELATIVE_ACTIONS: bool(view.relative_actions) if view is not None else False,
@@ -205,12 +206,34 @@ def write_training_info(
         ),
         "datasets": datasets,
     }
-    written = []
-    for model_dir in sorted(Path(output_dir).glob("checkpoints/*/pretrained_model")):
-        path = model_dir / TRAINING_INFO
-        path.write_text(json.dumps(info, indent=2) + "\n")
-        written.append(path)
-    return written
+
+
+@contextmanager
+def training_info_with_every_checkpoint(
+    tactile: bool, datasets: Any, views: list[TactileTrainingView]
+) -> Iterator[None]:
+    """While active, every checkpoint LeRobot's training saves gets :data:`TRAINING_INFO`
+    in its ``pretrained_model`` folder as it is written, so a checkpoint taken during
+    training rolls out with the inputs it was trained on (``views``: the training views,
+    filled once LeRobot builds its datasets)."""
+    from lerobot.scripts import lerobot_train
+
+    original = lerobot_train.save_checkpoint
+
+    def save(*args: Any, **kwargs: Any) -> None:
+        original(*args, **kwargs)
+        checkpoint_dir = Path(kwargs["checkpoint_dir"] if "checkpoint_dir" in kwargs else args[0])
+        view = views[0] if views else None
+        size = view.meta.tactile_image_size if view is not None else None
+        path = checkpoint_dir / PRETRAINED_MODEL_DIR / TRAINING_INFO
+        path.write_text(json.dumps(training_info(tactile, datasets, size, view), indent=2) + "\n")
+        logger.info("wrote %s", path)
+
+    lerobot_train.save_checkpoint = save
+    try:
+        yield
+    finally:
+        lerobot_train.save_checkpoint = original
 
 
 def train(cfg: DexTeleopTrainConfig) -> Path:
@@ -237,16 +260,14 @@ def train(cfg: DexTeleopTrainConfig) -> Path:
     # lerobot_train.train is wrapped by LeRobot's CLI parser, which parses sys.argv again
     # unless it is given a TrainPipelineConfig exactly (not a subclass): call it unwrapped.
     run = getattr(lerobot_train.train, "__wrapped__", lerobot_train.train)
-    with tactile_training_datasets(
-        cfg.tactile, cfg.tactile_images, cfg.object_state, cfg.relative_actions
-    ) as views:
+    with (
+        tactile_training_datasets(
+            cfg.tactile, cfg.tactile_images, cfg.object_state, cfg.relative_actions
+        ) as views,
+        training_info_with_every_checkpoint(cfg.tactile, datasets, views),
+    ):
         run(cfg)
-    out = Path(cfg.output_dir)
-    size = views[0].meta.tactile_image_size if views else None
-    view = views[0] if views else None
-    for path in write_training_info(out, cfg.tactile, datasets, size, view):
-        logger.info("wrote %s", path)
-    return out
+    return Path(cfg.output_dir)
 
 
 def _check_relative_actions(cfg: DexTeleopTrainConfig) -> None:

@@ -100,6 +100,12 @@ BAD_FLAGS: tuple[BadFlag, ...] = (
     BadFlag(
         "dexteleop-rollout",
         "dexteleop.cli.rollout",
+        ("--dataset.root={root}", "--threads=0"),
+        "threads=0; expected >= 1",
+    ),
+    BadFlag(
+        "dexteleop-rollout",
+        "dexteleop.cli.rollout",
         ("--dataset.root={root}", "--residual.method=bogus"),
         "--residual.method 'bogus' is unknown",
     ),

@@ -136,3 +136,35 @@ def test_low_dimensional_policy_trains_on_joints_tactile_and_object_pose(
         assert np.abs(a - b).max() > 1e-5, "the ball's pose did not reach the policy"
     finally:
         env.close()
+
+
+def test_a_collection_short_of_its_count_keeps_what_it_collected(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The attempt cap runs out at 1 of 2: the kept episode is merged, not left in a shard."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    import dexteleop.evaluation.nominal_trajectory as nominal
+    from dexteleop.policies import demonstration_collector as collector
+
+    real_attempt = collector.run_attempt
+    # A few ticks an attempt; attempt 0 counts as a success, attempt 1 as a failure (the
+    # bookkeeping under test, not the task).
+    monkeypatch.setattr(nominal, "scripted_tick_cap", lambda *a: 5)
+
+    def attempt(opts, robot, teleop, writer, imperfections, k):
+        passed, ticks, extra = real_attempt(opts, robot, teleop, writer, imperfections, k)
+        return {name: k == 0 for name in passed}, ticks, extra
+
+    monkeypatch.setattr(collector, "run_attempt", attempt)
+    root = tmp_path / "short"
+    opts = CollectOptions(
+        num_demonstrations=2, max_attempts=2, workers=1, cameras={}, repo_id=REPO, root=root
+    )
+    report = DemonstrationCollector(opts).run()
+    assert not report.complete and report.num_demonstrations == 1 and report.attempts == 2
+    assert not root.with_name("short.shards").exists()
+    summary = json.loads((root / "meta/dexteleop.json").read_text())["collection"]
+    assert summary["complete"] is False and summary["requested"] == 2
+    assert summary["kept_attempts"] == [0]
+    assert LeRobotDataset(REPO, root=root).num_episodes == 1

@@ -144,3 +144,26 @@ def test_stock_lerobot_eval_runs_the_checkpoint(
     info = json.loads((out / "eval_info.json").read_text())
     assert info["overall"]["n_episodes"] == 1
     assert "pc_success" in info["overall"]
+
+
+def test_each_checkpoint_gets_its_training_info_when_saved(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Not only at the end of the run: a checkpoint rolled out while training goes on must
+    know its inputs (without the file, the runner would build the wrong state)."""
+    from lerobot.scripts import lerobot_train
+
+    from dexteleop.policies.tactile_training import training_info_with_every_checkpoint
+
+    def lerobot_save(checkpoint_dir: Path, **_: object) -> None:
+        (checkpoint_dir / "pretrained_model").mkdir(parents=True)
+
+    monkeypatch.setattr(lerobot_train, "save_checkpoint", lerobot_save)
+    datasets = [{"repo_id": "local/x", "root": "x"}]
+    with training_info_with_every_checkpoint(True, datasets, []):
+        lerobot_train.save_checkpoint(checkpoint_dir=tmp_path / "000100", step=100)
+        info = json.loads(
+            (tmp_path / "000100/pretrained_model/dexteleop_training.json").read_text()
+        )
+    assert info["tactile"] is True and info["datasets"] == datasets
+    assert lerobot_train.save_checkpoint is lerobot_save  # restored on exit

@@ -85,6 +85,7 @@ def relative_policy(recorded_dataset: Path, tmp_path_factory: pytest.TempPathFac
             f"--output_dir={out}",
             "--tactile=false",
             "--relative_actions=true",
+            "--save_freq=2",  # a checkpoint during training as well as the last
         ]
     )
     assert code == 0
@@ -99,6 +100,9 @@ def test_runner_adds_the_joints_of_the_chunks_first_observation(relative_policy:
 
     info = json.loads((relative_policy / "dexteleop_training.json").read_text())
     assert info["relative_actions"] is True and tuple(info["relative_joints"]) == ARM_JOINTS
+    # A checkpoint saved during training says the same (it rolls out as it was trained).
+    during = relative_policy.parents[1] / "000002" / "pretrained_model"
+    assert json.loads((during / "dexteleop_training.json").read_text()) == info
     runner = PolicyRunner.load(relative_policy, device="cpu")
     raw = PolicyRunner.load(relative_policy, device="cpu")  # the same policy, unshifted
     raw.training_info["relative_actions"] = False

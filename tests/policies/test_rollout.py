@@ -95,3 +95,35 @@ def test_stage_table_counts_each_stage() -> None:
     assert tally.force_mean_n == 2.0 and tally.force_std_n == 1.0
     table = format_stage_table([tally])
     assert "| t | m | 67% [21–94] | 67% [21–94] | 33% [6–79] | 2.00 ± 1.00 | 3 |" in table
+
+
+@pytest.mark.slow
+def test_rollout_refuses_an_environment_state_the_policy_was_not_trained_on(
+    tactile_policy: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:
+    import shutil
+
+    model = tmp_path / "pretrained_model"
+    shutil.copytree(tactile_policy, model)
+    info_path = model / "dexteleop_training.json"
+    info = json.loads(info_path.read_text())
+    info["object_state"] = True  # the env would add the ball's pose: 47 dimensions, not 40
+    info_path.write_text(json.dumps(info))
+    monkeypatch.setattr(
+        sys,
+        "argv",
+        [
+            "dexteleop-rollout",
+            f"--policy.path={model}",
+            "--policy.device=cpu",
+            f"--env.cameras={ENV_CAMERAS}",
+            "--n_trials=1",
+            f"--dataset.root={tmp_path / 'rollouts'}",
+        ],
+    )
+    with pytest.raises(SystemExit) as exit_info:
+        main()
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert "expects observation.environment_state of shape (40,)" in err and "(47,)" in err
+    assert not (tmp_path / "rollouts").exists()  # refused before anything was recorded
