@@ -45,14 +45,17 @@ from dexteleop.spatial import quat_to_matrix
 _BALL_GRASP_PITCH = 0.5
 _SEAT_DEPTH = 0.01
 _SQUEEZE = 0.0
-# Release over the socket: the fingers extend (pre-shape 0.5, closure 0: ~3 cm clear of the
-# ball) while the thumb, which cannot open wider than its grasp pose in this hand shape,
-# is drawn off the ball by moving the wrist _RELEASE_DRAW [m] horizontally from the fingers
-# towards the thumb's side (further brings the extended fingers onto the ball); then the
-# operator waits _RELEASE_WAIT [s] before lifting. Opening
-# to the flat hand instead swings the thumb into the ball and jams it against the
-# phalanges, and lifting at once carried the ball, stuck to the thumb pad, out again.
-_RELEASE_SHAPE = GraspParams(0.5, 0.0, 0.0, 1.0)
+# Release over the socket: the hand opens flat while the wrist moves _RELEASE_DRAW [m]
+# horizontally from the fingers towards the thumb's side, drawing the thumb pad off the
+# ball; then the operator waits _RELEASE_WAIT [s] before lifting. The carried ball rides on
+# the thumb and index pads, 3-4 cm under its centre (the over-closing grip pulls it up into
+# the hand), and the thumb pad has to come out from under it. The sphere grasp's own open
+# shape (pre-shape 0.5, closure 0) does not do that: the retargeted thumb swings under the
+# palm into the ball and throws it out of the socket (collection development attempts 0-39
+# of scene 101: 8 placed of 28 carried to the socket, against 13 opening flat;
+# studies/operator_model/README.md). Lifting at once carried the ball, stuck to the thumb
+# pad, out again.
+_RELEASE_SHAPE = OPEN
 _RELEASE_DRAW = 0.018
 _RELEASE_WAIT = 0.6
 # The open hand waits at the ball this long [s] before closing, while the operator sees the
