@@ -10,13 +10,12 @@ physics. With the operator's imperfections stage 1 is asserted over six operator
 change of machine (seed 0 held the cup on one, knocked it over on another, same code and
 MuJoCo). At least half of them hold the cup lifted off the table with the left hand's
 thumb-index-middle side grasp (held-out stage 1 rate 75 %, studies/operator_model/), none
-drops it, a held cup is never knocked over, and where the spoon comes the operator has kept
-the cup within the stage tilt limit of 0.5 rad until then. The spoon's tripod grip does not
-yet survive the
-tracking noise, so stages 2-3 are not asserted here (the measurements of that defect are in
-studies/stir_in_cup_spoon/). A perfect operator (dev seed 100, residual off) puts the
-spoon in the cup (stage 2; stage 3 in the evaluation's replay is tested in
-tests/evaluation/test_stir_replay_stirs.py).
+drops it, a held cup is never knocked over, and the operator keeps a held cup within the
+stage tilt limit of 0.5 rad until the spoon comes (throughout, if it never does). The
+spoon's tripod grip does not yet survive the tracking noise, so stages 2-3 are not
+asserted here (the measurements of that defect are in studies/stir_in_cup_spoon/). A
+perfect operator (dev seed 100, residual off) puts the spoon in the cup (stage 2; stage 3
+in the evaluation's replay is tested in tests/evaluation/test_stir_replay_stirs.py).
 The operator sees the scene (``show_scene``) as the record loop and the evaluation's
 recording let it.
 The cup grasp holds, lifted, for more than 20 s. Bounded pad forces and the cup never
@@ -147,12 +146,14 @@ def test_cup_stays_within_the_stage_tilt_limit_until_the_spoon_comes(episodes) -
     # studies/operator_model/.)
     came = 0
     for result, _ in episodes:
-        t_spoon = result.times[result.names.index("spoon_in_cup")]
-        if t_spoon is None:
+        if not _cup_held(result):
             continue
-        came += 1
+        t_spoon = result.times[result.names.index("spoon_in_cup")]
+        came += t_spoon is not None
+        # A held cup tilts past the limit only once the spoon is in it (never, if the
+        # spoon does not come).
         tilted = result.details["tilted_at"]
-        assert tilted is None or tilted > t_spoon, result.as_dict()
+        assert tilted is None or (t_spoon is not None and tilted > t_spoon), result.as_dict()
     assert came >= 1, [r.as_dict() for r, _ in episodes]
 
 
