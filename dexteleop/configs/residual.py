@@ -96,6 +96,12 @@ class ResidualConfig:
             contacts end. :data:`NEVER_RELEASE_OPENING` never (the paper, which does not
             say how a residual lets go). 0.8 rad is twice the largest drop a hold shows
             under the headset's tracking error and under a third of a release's.
+        slip_speed: a hand whose contact point moves on a pad faster than this [m/s]
+            slips: none of its fingers opens further (``PadSlip``);
+            :data:`NEVER_SLIP_SPEED` never (the gate off, the paper). 0.02 m/s: of 0.01,
+            0.02 and 0.05 on Ball Assembly development recordings (operator seeds
+            1000-1019, ``dexteleop`` in the loop), the one that placed most; 0.05 lifted no
+            more balls than no gate.
         window_relax: inside the window, return a fingertip's residual towards the
             operator's command as far as the force stays inside the window (True), or hold
             it (False): the residual is only as large as the window needs.
@@ -174,6 +180,7 @@ class ResidualConfig:
     force_gain: float = 0.5
     hold_margin: float = 0.012
     release_opening_rad: float = 0.8
+    slip_speed: float = 0.02
     window_relax: bool = True
     torque_stiffness: float = 800.0
     lambda_f: float = 1.0e4
@@ -286,6 +293,8 @@ class ResidualConfig:
             raise ConfigError(
                 f"release_opening_rad is {self.release_opening_rad}; expected > 0 rad (or inf)"
             )
+        if not self.slip_speed > 0.0:
+            raise ConfigError(f"slip_speed is {self.slip_speed}; expected > 0 m/s")
         if not self.hold_margin >= 0.0:  # inf allowed: unlimited closing
             raise ConfigError(f"hold_margin is {self.hold_margin}; expected a value >= 0 (or inf)")
         if self.load_accel_ticks < 1:
@@ -337,6 +346,8 @@ class ResidualConfig:
 # Closing beyond the operator's command not limited: 1 m is past any fingertip's travel
 # (finite, so that configs stay JSON-serialisable).
 UNLIMITED_HOLD_MARGIN = 1.0
+# No slip gate: 100 m/s is past any contact point's speed on a pad (finite, as below).
+NEVER_SLIP_SPEED = 100.0
 # Never let go: 100 rad per finger is past any hand's flexion travel (finite, as above).
 NEVER_RELEASE_OPENING = 100.0
 
@@ -354,6 +365,7 @@ PAPER = ResidualConfig(
     release_opening_rad=NEVER_RELEASE_OPENING,
     balance_guard=False,
     friction_cones=False,
+    slip_speed=NEVER_SLIP_SPEED,
 )
 
 # Tangential over normal stiffness of an elastic contact, 2(1 - nu) / (2 - nu) (Mindlin,
@@ -378,6 +390,8 @@ RESIDUAL_PRESETS: dict[str, ResidualConfig] = {
     "dexteleop_no_relax": ResidualConfig(window_relax=False),
     "dexteleop_no_margin": ResidualConfig(hold_margin=UNLIMITED_HOLD_MARGIN),
     "dexteleop_no_release": ResidualConfig(release_opening_rad=NEVER_RELEASE_OPENING),
+    "dexteleop_no_slip": ResidualConfig(slip_speed=NEVER_SLIP_SPEED),
+    "force_tracking_no_slip": ResidualConfig(method="force_tracking", slip_speed=NEVER_SLIP_SPEED),
     "force_tracking_arm_hand": ResidualConfig(method="force_tracking", residual_joints="arm_hand"),
     # The friction cones (docs/method.md), and their elements one off each.
     "dexteleop_cones": ResidualConfig(friction_cones=True),

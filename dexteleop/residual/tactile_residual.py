@@ -9,13 +9,14 @@ the tick period comes from the config.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from dexteleop.configs.residual import ResidualConfig
+from dexteleop.configs.residual import NEVER_SLIP_SPEED, ResidualConfig
 from dexteleop.models.bimanual_constants import NUM_FINGERTIPS, NUM_JOINTS
 from dexteleop.residual.box_qp import BoxQPResult
 from dexteleop.residual.contact_state import (
@@ -31,6 +32,7 @@ from dexteleop.residual.friction_cones import (
     split_cones,
 )
 from dexteleop.residual.object_load import LoadTargets
+from dexteleop.residual.pad_slip import PadSlip
 from dexteleop.residual.release_intent import ReleaseIntent
 from dexteleop.residual.residual_method import ResidualMethod, make_residual_method
 from dexteleop.residual.residual_problem import (
@@ -140,6 +142,12 @@ class TactileResidual:
         self.limits = limits if limits is not None else default_joint_limits()
         self.contact_state = ContactState(self.config, groups)
         self.release_intent = ReleaseIntent(self.config.release_opening_rad)
+        speed = self.config.slip_speed
+        self.slip = PadSlip(
+            speed if speed < NEVER_SLIP_SPEED else math.inf,
+            self.config.control_rate_hz,
+            self.config.load_settle_s,
+        )
         self.method: ResidualMethod = make_residual_method(
             self.config.method, self.config, self.limits
         )
@@ -154,6 +162,7 @@ class TactileResidual:
         """Start a new episode: no contact, no residual, no previous command, zero counters."""
         self.contact_state.reset()
         self.release_intent.reset()
+        self.slip.reset()
         self.method.reset()
         self.friction.reset()
         self.dq_prev = np.zeros(NUM_JOINTS)
@@ -199,13 +208,23 @@ class TactileResidual:
             contact = contact._replace(
                 weights=np.where(bad, 0.0, contact.weights), active=contact.active & ~bad
             )
-        cones = self._cones(contact, fingertip_frames)
+        frames = self._frames(fingertip_frames)
+        local = None if frames is None else self.pads.local_points(*frames, contact.points)
+        cones = self._cones(contact, frames, local)
+        if self.slip.enabled:
+            self.slip.update(
+                local if local is not None else contact.points,
+                contact.active & (local is not None),
+            )
         q_cmd_prev = self.q_cmd_prev if self.q_cmd_prev is not None else q_tele
         raw = self.method.compute(q_tele, self.dq_prev, q_cmd_prev, contact, J, cones)
         dq_raw = raw.dq
         held = not np.isfinite(dq_raw).all()
         dq = self.clamp(q_tele, self.dq_prev if held else dq_raw)
         dq = self.release_intent.keep_open(dq, self.dq_prev)
+        # What the hand holds moves on its pads: no finger opens further (the operator's
+        # closing passes through).
+        dq = self.slip.hold_closed(dq, self.dq_prev)
         q_final = np.minimum(np.maximum(q_tele + dq, self.limits.lower), self.limits.upper)
         self.dq_prev = dq
         self.q_cmd_prev = q_final
@@ -233,17 +252,16 @@ class TactileResidual:
 
     @property
     def uses_fingertip_frames(self) -> bool:
-        """Whether :meth:`compute` reads ``fingertip_frames`` (the friction cones are on);
-        callers may pass None otherwise and skip computing them."""
-        return self.config.friction_cones
+        """Whether :meth:`compute` reads ``fingertip_frames`` (the friction cones or the
+        slip gate are on); callers may pass None otherwise and skip computing them."""
+        return self.config.friction_cones or self.slip.enabled
 
-    def _cones(
-        self,
-        contact: ContactEstimate,
-        fingertip_frames: tuple[ArrayLike, ArrayLike] | None,
-    ) -> tuple[ContactCones, FrictionEstimate] | None:
-        """This tick's cone split and friction estimate (None: cones off or no frames)."""
-        if not self.config.friction_cones or fingertip_frames is None:
+    def _frames(
+        self, fingertip_frames: tuple[ArrayLike, ArrayLike] | None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        """Checked fingertip rotations (10, 3, 3) and positions (10, 3) [m], or None (not
+        read, not given, or not finite this tick)."""
+        if fingertip_frames is None or not self.uses_fingertip_frames:
             return None
         R = np.asarray(fingertip_frames[0], dtype=float)
         p = np.asarray(fingertip_frames[1], dtype=float)
@@ -254,8 +272,18 @@ class TactileResidual:
             )
         if not (np.isfinite(R).all() and np.isfinite(p).all()):
             return None  # no pad geometry this tick: the magnitude window, as without cones
-        local = self.pads.local_points(R, p, contact.points)
-        split = split_cones(contact, self.pads.normals(R, local))
+        return R, p
+
+    def _cones(
+        self,
+        contact: ContactEstimate,
+        frames: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
+        local: NDArray[np.float64] | None,
+    ) -> tuple[ContactCones, FrictionEstimate] | None:
+        """This tick's cone split and friction estimate (None: cones off or no frames)."""
+        if not self.config.friction_cones or frames is None or local is None:
+            return None
+        split = split_cones(contact, self.pads.normals(frames[0], local))
         return split, self.friction.update(contact, split)
 
     def compute_input(self, inp: ResidualInput) -> ResidualOutput:

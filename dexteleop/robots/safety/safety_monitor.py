@@ -4,8 +4,10 @@ Given the previously sent targets, the new (already limited) targets and the mea
 fingertip forces, :meth:`SafetyMonitor.check` returns the targets that may be sent:
 
 1. **Fingertip force hold**: a fingertip of a side above ``max_fingertip_force`` holds that
-   side's arm; its hand joints may only move towards the open pose (so the operator can
-   let go), never further closed.
+   side's arm unless the arm's move takes every such fingertip away from what presses it
+   (its pad moves along the force acting on it), so the operator can back off; its hand
+   joints may only move towards the open pose (so the operator can let go), never further
+   closed.
 2. **Wrist workspace**: a side's wrist (``<side>_flange``) leaving its box holds that
    side's arm joints.
 3. **Arm-arm distance**: a command bringing any left capsule (arm and hand) closer than
@@ -30,6 +32,7 @@ from dexteleop.models.bimanual_constants import (
     FLANGE_SITES,
     HAND_SLICES,
     NUM_FINGERTIPS,
+    TACTILE_PAD_SITES,
 )
 from dexteleop.models.sharpa_wave_constants import SIDES, Side
 from dexteleop.robots.safety.capsule_distance import box_excess, paired_segment_distances
@@ -89,7 +92,10 @@ class SafetyMonitor:
     ) -> None:
         config.validate()
         self.config = config
-        self.poser = CapsulePoser(model, sites=tuple(FLANGE_SITES[s] for s in SIDES))
+        # Flange sites first (the wrist box), then the ten pads (the force hold's back-off).
+        self.poser = CapsulePoser(
+            model, sites=tuple(FLANGE_SITES[s] for s in SIDES) + TACTILE_PAD_SITES
+        )
         self._box = {
             s: (
                 np.asarray(getattr(config, f"{s}_wrist_lower"), float),
@@ -134,6 +140,29 @@ class SafetyMonitor:
         self._cache = (q.copy(), result)
         return result
 
+    def _arm_backs_off(
+        self,
+        q_prev: NDArray[np.float64],
+        q: NDArray[np.float64],
+        arm: slice,
+        forces: NDArray[np.float64],
+        tips: NDArray[np.int_],
+    ) -> bool:
+        """Whether ``q``'s arm move (from ``q_prev``'s, hand as in ``q``) takes every
+        overloaded pad ``tips`` away from what presses it: a non-negative displacement
+        along the force acting on it (``forces`` (T, 3) [N]). A still arm does not back off.
+        """
+        if np.array_equal(q[arm], q_prev[arm]):
+            return False
+        start = q.copy()
+        start[arm] = q_prev[arm]
+        self.poser.pose(start)
+        p0 = self.poser.site_positions()[len(SIDES) + tips]
+        self.poser.pose(q)
+        p1 = self.poser.site_positions()[len(SIDES) + tips]
+        along = np.einsum("ij,ij->i", p1 - p0, forces) / np.linalg.norm(forces, axis=1)
+        return bool(np.all(along >= 0.0))
+
     def check(
         self, q_prev: ArrayLike, q_new: ArrayLike, forces: ArrayLike | None
     ) -> tuple[NDArray[np.float64], list[SafetyEvent]]:
@@ -150,27 +179,33 @@ class SafetyMonitor:
         if not self.config.enabled:
             return q, events
         if forces is not None:
-            f = np.linalg.norm(np.asarray(forces, float).reshape(NUM_FINGERTIPS, 3), axis=1)
+            fv = np.asarray(forces, float).reshape(NUM_FINGERTIPS, 3)
+            f = np.linalg.norm(fv, axis=1)
             for k, s in enumerate(SIDES):
-                peak = float(f[5 * k : 5 * k + 5].max())
-                if peak > self.config.max_fingertip_force:
-                    arm, hand = ARM_SLICES[s], HAND_SLICES[s]
+                tips = np.arange(5 * k, 5 * k + 5)
+                over = tips[f[tips] > self.config.max_fingertip_force]
+                if over.size == 0:
+                    continue
+                peak = float(f[tips].max())
+                arm, hand = ARM_SLICES[s], HAND_SLICES[s]
+                # Hand joints may open (move towards the open pose), not close further.
+                opening = np.abs(q[hand] - self.open_pose[hand]) <= np.abs(
+                    q_prev[hand] - self.open_pose[hand]
+                )
+                q[hand] = np.where(opening, q[hand], q_prev[hand])
+                backs_off = self._arm_backs_off(q_prev, q, arm, fv[over], over)
+                if not backs_off:
                     q[arm] = q_prev[arm]
-                    # Hand joints may open (move towards the open pose), not close further.
-                    opening = np.abs(q[hand] - self.open_pose[hand]) <= np.abs(
-                        q_prev[hand] - self.open_pose[hand]
+                events.append(
+                    SafetyEvent(
+                        "force_hold",
+                        s,
+                        peak,
+                        f"{s} fingertip force {peak:.1f} N > "
+                        f"{self.config.max_fingertip_force:.1f} N: {s} arm "
+                        f"{'backing off' if backs_off else 'held'}, hand may only open",
                     )
-                    q[hand] = np.where(opening, q[hand], q_prev[hand])
-                    events.append(
-                        SafetyEvent(
-                            "force_hold",
-                            s,
-                            peak,
-                            f"{s} fingertip force {peak:.1f} N > "
-                            f"{self.config.max_fingertip_force:.1f} N: {s} arm held, hand may "
-                            "only open",
-                        )
-                    )
+                )
         before = self.assess(q_prev)
         now = self.assess(q)
         for s in SIDES:

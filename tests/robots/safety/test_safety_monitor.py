@@ -123,6 +123,43 @@ def test_force_hold_freezes_the_arm_and_lets_the_hand_only_open() -> None:
     assert events == [] and np.array_equal(sent, new)
 
 
+def _pad_shift(q0: np.ndarray, q1: np.ndarray, tip: int) -> np.ndarray:
+    """World displacement [m] of fingertip pad ``tip`` from ``q0`` to ``q1``."""
+    mon = _monitor()
+    mon.poser.pose(q0)
+    p0 = mon.poser.site_positions()[2 + tip]
+    mon.poser.pose(q1)
+    return mon.poser.site_positions()[2 + tip] - p0
+
+
+def test_force_hold_lets_the_arm_back_off_from_what_presses_the_pad() -> None:
+    mon = _monitor(max_fingertip_force=40.0)
+    thumb = 5  # right thumb
+    prev = HOME.copy()
+    new = prev.copy()
+    new[ARM_SLICES["right"].start + 1] += 0.01  # shoulder lift: the pad moves
+    shift = _pad_shift(prev, new, thumb)
+    assert np.linalg.norm(shift) > 1e-3
+    forces = np.zeros((10, 3))
+    # The force on the pad points along the arm's move: the move takes the pad away from
+    # what presses it, so the arm follows the command.
+    forces[thumb] = 60.0 * shift / np.linalg.norm(shift)
+    sent, events = mon.check(prev, new, forces)
+    assert [(e.kind, e.side) for e in events] == [("force_hold", "right")]
+    assert "backing off" in events[0].detail
+    np.testing.assert_array_equal(sent[ARM_SLICES["right"]], new[ARM_SLICES["right"]])
+    # Pressed from the other side, the same move pushes the pad further in: held.
+    forces[thumb] *= -1.0
+    sent, events = mon.check(prev, new, forces)
+    assert "held" in events[0].detail
+    np.testing.assert_array_equal(sent[ARM_SLICES["right"]], prev[ARM_SLICES["right"]])
+    # A second overloaded pad that the move presses further in holds the arm too.
+    forces[thumb] *= -1.0
+    forces[6] = -50.0 * shift / np.linalg.norm(shift)  # right index
+    sent, _ = mon.check(prev, new, forces)
+    np.testing.assert_array_equal(sent[ARM_SLICES["right"]], prev[ARM_SLICES["right"]])
+
+
 def test_bad_safety_config_is_rejected() -> None:
     with pytest.raises(ConfigError, match="left_wrist_lower"):
         SafetyConfig(left_wrist_lower=(0, 0, 2.0)).validate()
