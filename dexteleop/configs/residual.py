@@ -98,10 +98,8 @@ class ResidualConfig:
             under the headset's tracking error and under a third of a release's.
         slip_speed: a hand whose contact point moves on a pad faster than this [m/s]
             slips: none of its fingers opens further (``PadSlip``);
-            :data:`NEVER_SLIP_SPEED` never (the gate off, the paper). 0.02 m/s: of 0.01,
-            0.02 and 0.05 on Ball Assembly development recordings (operator seeds
-            1000-1019, ``dexteleop`` in the loop), the one that placed most; 0.05 lifted no
-            more balls than no gate.
+            :data:`NEVER_SLIP_SPEED` (default) never. Presets ``dexteleop_slip`` and
+            ``force_tracking_slip`` use :data:`SLIP_SPEED`.
         window_relax: inside the window, return a fingertip's residual towards the
             operator's command as far as the force stays inside the window (True), or hold
             it (False): the residual is only as large as the window needs.
@@ -180,7 +178,7 @@ class ResidualConfig:
     force_gain: float = 0.5
     hold_margin: float = 0.012
     release_opening_rad: float = 0.8
-    slip_speed: float = 0.02
+    slip_speed: float = 100.0
     window_relax: bool = True
     torque_stiffness: float = 800.0
     lambda_f: float = 1.0e4
@@ -348,6 +346,10 @@ class ResidualConfig:
 UNLIMITED_HOLD_MARGIN = 1.0
 # No slip gate: 100 m/s is past any contact point's speed on a pad (finite, as below).
 NEVER_SLIP_SPEED = 100.0
+# The slip gate's threshold [m/s]: of 0.01, 0.02 and 0.05 on Ball Assembly development
+# recordings (operator seeds 1000-1019, the gated residual in the loop), the one that placed
+# most; 0.05 lifted no more balls than no gate (docs/method.md, "Slip while the grasp forms").
+SLIP_SPEED = 0.02
 # Never let go: 100 rad per finger is past any hand's flexion travel (finite, as above).
 NEVER_RELEASE_OPENING = 100.0
 
@@ -365,7 +367,6 @@ PAPER = ResidualConfig(
     release_opening_rad=NEVER_RELEASE_OPENING,
     balance_guard=False,
     friction_cones=False,
-    slip_speed=NEVER_SLIP_SPEED,
 )
 
 # Tangential over normal stiffness of an elastic contact, 2(1 - nu) / (2 - nu) (Mindlin,
@@ -390,8 +391,9 @@ RESIDUAL_PRESETS: dict[str, ResidualConfig] = {
     "dexteleop_no_relax": ResidualConfig(window_relax=False),
     "dexteleop_no_margin": ResidualConfig(hold_margin=UNLIMITED_HOLD_MARGIN),
     "dexteleop_no_release": ResidualConfig(release_opening_rad=NEVER_RELEASE_OPENING),
-    "dexteleop_no_slip": ResidualConfig(slip_speed=NEVER_SLIP_SPEED),
-    "force_tracking_no_slip": ResidualConfig(method="force_tracking", slip_speed=NEVER_SLIP_SPEED),
+    # The slip gate (docs/method.md), opt-in: it loses Stir in Cup's cup.
+    "dexteleop_slip": ResidualConfig(slip_speed=SLIP_SPEED),
+    "force_tracking_slip": ResidualConfig(method="force_tracking", slip_speed=SLIP_SPEED),
     "force_tracking_arm_hand": ResidualConfig(method="force_tracking", residual_joints="arm_hand"),
     # The friction cones (docs/method.md), and their elements one off each.
     "dexteleop_cones": ResidualConfig(friction_cones=True),

@@ -1,9 +1,9 @@
 """The slip gate: an object moving on the pads of a forming grasp keeps the fingers from
 opening; a pad carried rigidly with its contact, a slow contact and a settled grasp do not.
 
-Closed loop: Ball Assembly development recordings (operator seeds 1000, 1016, 1018,
-``dexteleop`` in the loop) whose ball the residual without the gate squeezed out of the
-closing hand (studies/residual_slip/README.md).
+Closed loop: Ball Assembly development recordings (operator seeds 1000, 1016, 1018, the
+gated residual ``dexteleop_slip`` in the loop) whose ball the residual without the gate
+squeezed out of the closing hand (studies/residual_slip/README.md).
 """
 
 from __future__ import annotations
@@ -66,7 +66,7 @@ def test_the_gate_reads_the_contact_in_the_pad_frame() -> None:
     (the whole hand moving) is no slip, while the same world motion on a still pad is."""
     moves = []
     for rigid in (True, False):
-        res = TactileResidual(residual_preset("dexteleop", control_rate_hz=RATE))
+        res = TactileResidual(residual_preset("dexteleop_slip", control_rate_hz=RATE))
         R = np.tile(np.eye(3), (10, 1, 1))
         p = np.zeros((10, 3))
         f = np.zeros((10, 3))
@@ -97,17 +97,16 @@ def test_a_settled_grasp_is_not_gated() -> None:
     assert gate.update(pts, _active(5, 6, 7)).tolist() == [False, True]
 
 
-def test_the_default_gates_and_the_paper_does_not() -> None:
-    assert TactileResidual(residual_preset("dexteleop")).slip.enabled
-    assert TactileResidual(residual_preset("force_tracking")).slip.enabled
+def test_the_slip_presets_gate_and_the_default_and_the_paper_do_not() -> None:
+    assert TactileResidual(residual_preset("dexteleop_slip")).slip.enabled
+    assert TactileResidual(residual_preset("force_tracking_slip")).slip.enabled
+    assert not TactileResidual(residual_preset("dexteleop")).slip.enabled
     assert not TactileResidual(residual_preset("paper")).slip.enabled
-    assert not TactileResidual(residual_preset("dexteleop_no_slip")).slip.enabled
     with pytest.raises(Exception, match="slip_speed"):
-        residual_preset("dexteleop", slip_speed=0.0).validate()
+        residual_preset("dexteleop_slip", slip_speed=0.0).validate()
 
 
-@pytest.mark.parametrize("method", ["dexteleop"])
-def test_the_closing_hand_keeps_the_ball(method: str) -> None:
+def test_the_closing_hand_keeps_the_ball() -> None:
     from dexteleop.evaluation.method_spec import operator_imperfections
     from dexteleop.evaluation.nominal_trajectory import record_scripted
 
@@ -117,7 +116,7 @@ def test_the_closing_hand_keeps_the_ball(method: str) -> None:
             "ball_assembly",
             seed,
             operator_imperfections({}, enabled=True),
-            residual=residual_preset(method, control_rate_hz=RATE),
+            residual=residual_preset("dexteleop_slip", control_rate_hz=RATE),
         )
         lifted.append(traj.meta["recording_stages"]["stages"]["grasped_lifted"]["passed"])
     # Without the gate none of the three lifts the ball.
