@@ -1,4 +1,5 @@
-"""Tactile residual step per control tick, with and without the friction cones.
+"""Tactile residual step per control tick, with and without the friction cones and the slip
+gate.
 
 The inputs are those of a real episode: one Ball Assembly replay trial (the evaluation's
 ``ReplayRunner``, preset ``dexteleop_cones``) is run once and every tick's residual inputs
@@ -33,6 +34,7 @@ PRESETS = (
     "dexteleop_cones",
     "dexteleop_cones_sliding",
     "dexteleop_cones_tangential",
+    "dexteleop_slip",
     "force_tracking",
     "force_tracking_cones",
 )

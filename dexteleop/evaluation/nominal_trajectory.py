@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from dexteleop import residual as residual_package
 from dexteleop import sim_operator
 from dexteleop.collector import DexTeleopQuest, DexTeleopQuestConfig
 from dexteleop.configs.residual import ResidualConfig, residual_preset
@@ -137,15 +138,19 @@ def operator_fingerprint(
 ) -> str:
     """What a scripted recording depends on, hashed: the task's operator script (every
     keyframe and servo setting, and its code), the scripted operator's code, the seed, the
-    imperfections, the tail, the rate, the tick cap, the residual in the loop and the
-    MuJoCo version (closed loop,
-    so the simulator's contact numerics shape it). A cached trajectory whose fingerprint
-    differs was recorded by a different operator or simulator and must not be replayed as
+    imperfections, the tail, the rate, the tick cap, the residual in the loop (its preset's
+    settings and the residual's code) and the MuJoCo version (closed loop, so the
+    simulator's contact numerics shape it). A cached trajectory whose fingerprint differs
+    was recorded by a different operator, residual or simulator and must not be replayed as
     this one."""
     h = hashlib.sha256()
     h.update(mujoco.__version__.encode())
     h.update(repr(script_for_task(task, nominal_layout(task))).encode())
+    # The operator watches the robot, so the residual in the loop shapes the recording.
+    residual = dataclasses.asdict(residual_preset(record_method, control_rate_hz=float(fps)))
+    h.update(json.dumps(residual, sort_keys=True).encode())
     sources = sorted(Path(sim_operator.__file__).parent.glob("*.py"))
+    sources += sorted(Path(residual_package.__file__).parent.glob("*.py"))
     for src in [*sources, operator_script_source(task)]:
         h.update(src.read_bytes())
     h.update(

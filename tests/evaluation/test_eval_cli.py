@@ -150,3 +150,24 @@ def test_the_operator_fingerprint_covers_the_simulator_version(
     assert fp() == here
     monkeypatch.setattr(mujoco, "__version__", mujoco.__version__ + ".other")
     assert fp() != here
+
+
+def test_the_operator_fingerprint_covers_the_residual_in_the_loop(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # The operator watches and corrects, so a recording made with another residual (another
+    # preset, or the same preset name with other settings) is another trajectory.
+    from dexteleop.configs import residual as residual_configs
+    from dexteleop.evaluation.nominal_trajectory import operator_fingerprint
+    from dexteleop.sim_operator.operator_imperfections import OperatorImperfections
+
+    def fp(method: str) -> str:
+        imp = OperatorImperfections()
+        return operator_fingerprint("ball_assembly", 200, imp, 1.0, 30, None, method)
+
+    here = fp("dexteleop")
+    assert fp("dexteleop_slip") != here
+    presets = dict(residual_configs.RESIDUAL_PRESETS)
+    presets["dexteleop"] = residual_configs.ResidualConfig(slip_speed=0.02)
+    monkeypatch.setattr(residual_configs, "RESIDUAL_PRESETS", presets)
+    assert fp("dexteleop") != here
