@@ -7,7 +7,7 @@ fingertip forces [N] (thumb..pinky) and the largest right-hand residual joint wi
 correction [rad] (positive closes). The simulator is read for this trace only.
 
     python studies/residual_slip/closing_squeeze_trace.py --seeds 1000,1005 \\
-        --method dexteleop_no_slip
+        --method dexteleop
 """
 
 from __future__ import annotations
