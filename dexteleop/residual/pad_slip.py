@@ -4,7 +4,7 @@ Pure math with a little state. The force window opens a finger whose force is ab
 ``f_max``. While a grasp forms, the first finger to touch the object is pressed by the
 others closing behind it; opening it lets the object roll across the pads and out of the
 hand (measured on Ball Assembly development recordings: the ball left the closing hand at
-0.5 m/s in 6 of 20, against none of them without a residual; see
+0.5 m/s on both traced operators, which lift it without a residual; see
 ``studies/residual_slip``). People answer a slip by raising the grip within about 75 ms
 (Johansson and Westling, Exp Brain Res 1984 and 1987), never by loosening it.
 
@@ -25,18 +25,17 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from dexteleop.configs.residual import NEVER_SLIP_SPEED
 from dexteleop.models.bimanual_constants import NUM_FINGERTIPS
-from dexteleop.residual.residual_method import finger_flexion_joints
-
-_HANDS: tuple[slice, ...] = (slice(0, 5), slice(5, 10))
+from dexteleop.residual.residual_method import HAND_TIPS, hand_flexion_joints
 
 
 class PadSlip:
     """Per hand, whether a contact point moves on its pad faster than a threshold.
 
     Args:
-        speed_m_s: contact-point speed on the pad that counts as a slip [m/s]; ``inf``
-            never (the gate off).
+        speed_m_s: contact-point speed on the pad that counts as a slip [m/s];
+            :data:`NEVER_SLIP_SPEED` or more never (the gate off).
         control_rate_hz: ticks per second.
         settle_s: how long the same two or more fingertips of a hand must be active for
             its grasp to count as formed [s].
@@ -46,16 +45,16 @@ class PadSlip:
         self.speed_m_s = float(speed_m_s)
         self.dt = 1.0 / float(control_rate_hz)
         self._settle = max(round(float(settle_s) / self.dt), 1)
-        self._flexion = finger_flexion_joints()
+        self._hand_flexion = hand_flexion_joints()
         self._prev = np.full((NUM_FINGERTIPS, 3), np.nan)
-        self._set = np.zeros((len(_HANDS), 5), dtype=bool)
-        self._ticks = np.zeros(len(_HANDS), dtype=int)
+        self._set = np.zeros((len(HAND_TIPS), 5), dtype=bool)
+        self._ticks = np.zeros(len(HAND_TIPS), dtype=int)
         self.speeds = np.zeros(NUM_FINGERTIPS)
-        self.slipping = np.zeros(len(_HANDS), dtype=bool)
+        self.slipping = np.zeros(len(HAND_TIPS), dtype=bool)
 
     @property
     def enabled(self) -> bool:
-        return bool(np.isfinite(self.speed_m_s))
+        return self.speed_m_s < NEVER_SLIP_SPEED
 
     def reset(self) -> None:
         """Forget every contact (a new episode)."""
@@ -79,7 +78,7 @@ class PadSlip:
         moved = np.linalg.norm(pts - self._prev, axis=1) / self.dt
         self.speeds = np.where(np.isfinite(moved), moved, 0.0)
         self._prev = pts
-        for h, tips in enumerate(_HANDS):
+        for h, tips in enumerate(HAND_TIPS):
             now = active[tips]
             same = bool(np.array_equal(now, self._set[h]) and now.sum() >= 2)
             self._ticks[h] = self._ticks[h] + 1 if same else 0
@@ -96,8 +95,7 @@ class PadSlip:
         if not self.slipping.any():
             return dq
         out = dq.copy()
-        for h, tips in enumerate(_HANDS):
+        for h, idx in enumerate(self._hand_flexion):
             if self.slipping[h]:
-                for idx in self._flexion[tips]:
-                    out[idx] = np.maximum(out[idx], dq_prev[idx])
+                out[idx] = np.maximum(out[idx], dq_prev[idx])
         return out

@@ -25,10 +25,11 @@ from numpy.typing import NDArray
 
 from dexteleop.models.bimanual_constants import NUM_FINGERTIPS
 from dexteleop.residual.contact_state import ContactEstimate, object_centers
-from dexteleop.residual.residual_method import finger_flexion_joints
-
-# Fingertips of each hand, in the canonical fingertip order (left hand first).
-_HANDS: tuple[slice, ...] = (slice(0, 5), slice(5, 10))
+from dexteleop.residual.residual_method import (
+    HAND_TIPS,
+    finger_flexion_joints,
+    hand_flexion_joints,
+)
 
 
 class ReleaseIntent:
@@ -43,8 +44,9 @@ class ReleaseIntent:
     def __init__(self, opening_rad: float) -> None:
         self.opening_rad = float(opening_rad)
         self._flexion = finger_flexion_joints()
+        self._hand_flexion = hand_flexion_joints()
         self._grip = np.full(NUM_FINGERTIPS, np.nan)
-        self.released = np.zeros(len(_HANDS), dtype=bool)
+        self.released = np.zeros(len(HAND_TIPS), dtype=bool)
 
     def reset(self) -> None:
         """Forget every grasp (a new episode)."""
@@ -63,7 +65,7 @@ class ReleaseIntent:
         out = np.zeros(NUM_FINGERTIPS, dtype=bool)
         if not np.isfinite(self.opening_rad):
             return out
-        for h, tips in enumerate(_HANDS):
+        for h, tips in enumerate(HAND_TIPS):
             if not in_contact[tips].any():
                 # Nothing held: the next contact starts a new grasp.
                 self._grip[tips] = c[tips]
@@ -90,10 +92,9 @@ class ReleaseIntent:
         if not self.released.any():
             return dq
         out = dq.copy()
-        for h, tips in enumerate(_HANDS):
+        for h, idx in enumerate(self._hand_flexion):
             if self.released[h]:
-                for idx in self._flexion[tips]:
-                    out[idx] = np.minimum(out[idx], np.minimum(dq_prev[idx], 0.0))
+                out[idx] = np.minimum(out[idx], np.minimum(dq_prev[idx], 0.0))
         return out
 
     def apply(self, q_tele: NDArray[np.float64], contact: ContactEstimate) -> ContactEstimate:

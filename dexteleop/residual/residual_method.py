@@ -58,6 +58,16 @@ def finger_flexion_joints() -> tuple[NDArray[np.intp], ...]:
     return tuple(out)
 
 
+# Fingertips of each hand (left, right), in the canonical fingertip order.
+HAND_TIPS: tuple[slice, slice] = (slice(0, 5), slice(5, 10))
+
+
+def hand_flexion_joints() -> tuple[NDArray[np.intp], ...]:
+    """For each hand (left, right), the indices (into 56) of all its fingers' flexion joints."""
+    fingers = finger_flexion_joints()
+    return tuple(np.concatenate(fingers[tips]) for tips in HAND_TIPS)
+
+
 class RawResidual(NamedTuple):
     """A method's residual before the shared clamp.
 

@@ -9,14 +9,13 @@ the tick period comes from the config.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from dexteleop.configs.residual import NEVER_SLIP_SPEED, ResidualConfig
+from dexteleop.configs.residual import ResidualConfig
 from dexteleop.models.bimanual_constants import NUM_FINGERTIPS, NUM_JOINTS
 from dexteleop.residual.box_qp import BoxQPResult
 from dexteleop.residual.contact_state import (
@@ -142,11 +141,8 @@ class TactileResidual:
         self.limits = limits if limits is not None else default_joint_limits()
         self.contact_state = ContactState(self.config, groups)
         self.release_intent = ReleaseIntent(self.config.release_opening_rad)
-        speed = self.config.slip_speed
         self.slip = PadSlip(
-            speed if speed < NEVER_SLIP_SPEED else math.inf,
-            self.config.control_rate_hz,
-            self.config.load_settle_s,
+            self.config.slip_speed, self.config.control_rate_hz, self.config.load_settle_s
         )
         self.method: ResidualMethod = make_residual_method(
             self.config.method, self.config, self.limits
