@@ -317,9 +317,10 @@ class URRtdeArmDriver:
                 return
             age = now - (self._last_target_t if self._last_target_t is not None else now)
             if age > self.config.stop_after_s:
-                self.stats.watchdog_stops += 1
                 logger.warning("%s: no target for %.3f s; stopping the arm", self.name, age)
                 self._stop_motion()
+                # Counted once the stop is sent, so a reader who sees it sees the stop too.
+                self.stats.watchdog_stops += 1
                 self._kick()
                 return
             if age > self.config.hold_after_s and not self._held:
