@@ -41,6 +41,8 @@ BRANCH_SLICES: dict[Side, slice] = {"left": slice(0, 28), "right": slice(28, 56)
 # Fingertips in canonical order: left thumb..pinky, right thumb..pinky.
 FINGERTIPS: tuple[str, ...] = tuple(f"{s}_{f}" for s in SIDES for f in FINGERS)
 NUM_FINGERTIPS = 10
+# Fingertips of each hand (left, right): their rows in FINGERTIPS order.
+HAND_TIPS: tuple[slice, slice] = (slice(0, 5), slice(5, 10))
 FINGERTIP_SITES: tuple[str, ...] = tuple(f"{t}_fingertip" for t in FINGERTIPS)
 # Robot observation keys of the fingertip deformation maps (robot.tactile.images).
 DEFORM_KEYS: tuple[str, ...] = tuple(f"{t}.deform" for t in FINGERTIPS)

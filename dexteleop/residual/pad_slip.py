@@ -26,8 +26,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dexteleop.configs.residual import NEVER_SLIP_SPEED
-from dexteleop.models.bimanual_constants import NUM_FINGERTIPS
-from dexteleop.residual.residual_method import HAND_TIPS, hand_flexion_joints
+from dexteleop.models.bimanual_constants import HAND_TIPS, NUM_FINGERTIPS
+from dexteleop.residual.residual_method import hand_flexion_joints
 
 
 class PadSlip:

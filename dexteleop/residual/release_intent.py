@@ -23,13 +23,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from dexteleop.models.bimanual_constants import NUM_FINGERTIPS
+from dexteleop.models.bimanual_constants import HAND_TIPS, NUM_FINGERTIPS
 from dexteleop.residual.contact_state import ContactEstimate, object_centers
-from dexteleop.residual.residual_method import (
-    HAND_TIPS,
-    finger_flexion_joints,
-    hand_flexion_joints,
-)
+from dexteleop.residual.residual_method import finger_flexion_joints, hand_flexion_joints
 
 
 class ReleaseIntent:

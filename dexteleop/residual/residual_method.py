@@ -20,7 +20,12 @@ from numpy.typing import NDArray
 
 from dexteleop.configs.residual import ResidualConfig
 from dexteleop.errors import ConfigError
-from dexteleop.models.bimanual_constants import HAND_SLICES, NUM_FINGERTIPS, NUM_JOINTS
+from dexteleop.models.bimanual_constants import (
+    HAND_SLICES,
+    HAND_TIPS,
+    NUM_FINGERTIPS,
+    NUM_JOINTS,
+)
 from dexteleop.models.sharpa_wave_constants import FINGERS, HAND_JOINT_NAMES, SIDES
 from dexteleop.residual.box_qp import BoxQPResult
 from dexteleop.residual.contact_state import ContactEstimate
@@ -56,10 +61,6 @@ def finger_flexion_joints() -> tuple[NDArray[np.intp], ...]:
             ]
             out.append(np.array(idx, dtype=np.intp))
     return tuple(out)
-
-
-# Fingertips of each hand (left, right), in the canonical fingertip order.
-HAND_TIPS: tuple[slice, slice] = (slice(0, 5), slice(5, 10))
 
 
 def hand_flexion_joints() -> tuple[NDArray[np.intp], ...]:

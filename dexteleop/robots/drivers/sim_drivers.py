@@ -12,7 +12,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from dexteleop.models.bimanual_constants import ARM_SLICES, HAND_SLICES, TACTILE_PAD_SITES
+from dexteleop.models.bimanual_constants import (
+    ARM_SLICES,
+    HAND_SLICES,
+    HAND_TIPS,
+    TACTILE_PAD_SITES,
+)
 from dexteleop.models.sharpa_wave_constants import SIDES, Side
 from dexteleop.robots.drivers.arm_driver import ArmStatus, as_arm_target
 from dexteleop.robots.drivers.hand_driver import HandTactile, as_hand_target
@@ -75,8 +80,7 @@ class SimHandDriver:
         self.sim = sim
         self.commands = commands
         self._slice = HAND_SLICES[side]
-        k = SIDES.index(side)
-        self._tips = slice(5 * k, 5 * k + 5)
+        self._tips = HAND_TIPS[SIDES.index(side)]
         self._pad_ids = np.array([sim.model.site(s).id for s in TACTILE_PAD_SITES[self._tips]])
         self._connected = False
         self._last = HandTactile.none()

@@ -31,6 +31,7 @@ from dexteleop.models.bimanual_constants import (
     BRANCH_SLICES,
     FLANGE_SITES,
     HAND_SLICES,
+    HAND_TIPS,
     NUM_FINGERTIPS,
     TACTILE_PAD_SITES,
 )
@@ -182,7 +183,7 @@ class SafetyMonitor:
             fv = np.asarray(forces, float).reshape(NUM_FINGERTIPS, 3)
             f = np.linalg.norm(fv, axis=1)
             for k, s in enumerate(SIDES):
-                tips = np.arange(5 * k, 5 * k + 5)
+                tips = np.arange(NUM_FINGERTIPS)[HAND_TIPS[k]]
                 over = tips[f[tips] > self.config.max_fingertip_force]
                 if over.size == 0:
                     continue
