@@ -103,6 +103,13 @@ class ResidualConfig:
         window_relax: inside the window, return a fingertip's residual towards the
             operator's command as far as the force stays inside the window (True), or hold
             it (False): the residual is only as large as the window needs.
+        opposed_ceiling: with the balance term (method ``dexteleop``), raise each
+            contact's ceiling to the part of the others' push (same contact group) that
+            points into it, at most ``f_hard`` (``opposed_ceiling.py``): the window does not
+            open the thumb that the closing fingers press the object against. Force
+            tracking has no balance and keeps the paper's per-finger window. Opt-in
+            (preset ``dexteleop_opposed``): no measurable gain on held-out operators
+            (``studies/residual_opposed``).
         torque_stiffness: ``K_tau`` mapping a torque error to a moment of displacement
             [N/m]; equal to ``stiffness`` is the consistent choice.
         lambda_f: weight of the localized force tracking term ``l_F`` [1/m^2].
@@ -180,6 +187,7 @@ class ResidualConfig:
     release_opening_rad: float = 0.8
     slip_speed: float = 100.0
     window_relax: bool = True
+    opposed_ceiling: bool = False
     torque_stiffness: float = 800.0
     lambda_f: float = 1.0e4
     lambda_fb: float = 200.0
@@ -391,6 +399,9 @@ RESIDUAL_PRESETS: dict[str, ResidualConfig] = {
     "dexteleop_no_relax": ResidualConfig(window_relax=False),
     "dexteleop_no_margin": ResidualConfig(hold_margin=UNLIMITED_HOLD_MARGIN),
     "dexteleop_no_release": ResidualConfig(release_opening_rad=NEVER_RELEASE_OPENING),
+    # The window's ceiling raised to the balance demand (docs/method.md), opt-in: no
+    # measurable gain on held-out operators.
+    "dexteleop_opposed": ResidualConfig(opposed_ceiling=True),
     # The slip gate (docs/method.md), opt-in: it loses Stir in Cup's cup.
     "dexteleop_slip": ResidualConfig(slip_speed=SLIP_SPEED),
     "force_tracking_slip": ResidualConfig(method="force_tracking", slip_speed=SLIP_SPEED),

@@ -13,11 +13,12 @@ frame: the Sharpa Wave reports the contact point on each pad). A hand slips on a
 which any of its active pads' contact points moved faster than ``speed_m_s`` since the
 tick before (both ticks in contact) while its grasp is still forming: until the same two or
 more of its fingertips have been active for ``settle_s`` (the load estimator's test of a
-steady grasp). A slipping hand's flexion joints may not open further than on the tick
-before, so the operator's closing passes through and the residual waits for the grasp to
-settle before it lowers the force. A settled grasp is not gated: a ball set down in its
-socket moves on the pads too, and holding the fingers closed then jams them against it
-(measured: the thumb at 70-100 N over the socket).
+steady grasp). The residual may not open a slipping hand's flexion joints further than on
+the tick before, so the operator's closing passes through and the residual waits for the
+grasp to settle before it lowers the force (a closing residual may still be given back).
+A settled grasp is not gated: a ball set down in its socket moves on the pads too, and
+holding the fingers closed then jams them against it (measured: the thumb at 70-100 N over
+the socket).
 """
 
 from __future__ import annotations
@@ -90,12 +91,18 @@ class PadSlip:
     def hold_closed(
         self, dq: NDArray[np.float64], dq_prev: NDArray[np.float64]
     ) -> NDArray[np.float64]:
-        """``dq`` [rad] with a slipping hand's flexion joints no more open than
-        ``dq_prev`` (flexion closes towards positive angles)."""
+        """``dq`` [rad] with a slipping hand's flexion joints opened by the residual no
+        further than on the previous tick (flexion closes towards positive angles).
+
+        Only the residual's own opening (negative ``dq``) is held: a closing residual may
+        still be given back down to the operator's command. Holding ``dq_prev`` itself
+        made the gate a ratchet on closing: on Stir in Cup the window closed the ring and
+        little fingers of a cup grasp that was still forming tick by tick, up to 1.2 rad
+        (``studies/residual_slip``), and the cup fell out of the hand."""
         if not self.slipping.any():
             return dq
         out = dq.copy()
         for h, idx in enumerate(self._hand_flexion):
             if self.slipping[h]:
-                out[idx] = np.maximum(out[idx], dq_prev[idx])
+                out[idx] = np.maximum(out[idx], np.minimum(dq_prev[idx], 0.0))
         return out

@@ -48,6 +48,7 @@ from dexteleop.residual.friction_cones import (
     magnitude_window,
     pass_operator_closing,
 )
+from dexteleop.residual.opposed_ceiling import opposed_ceiling
 
 FINGERS_PER_HAND = NUM_FINGERTIPS // 2
 
@@ -333,6 +334,10 @@ class ResidualProblem:
         joints = self._branch_joints(contact.active)
         if window is None:
             window = magnitude_window(self.config, contact)
+        if balance and self.config.opposed_ceiling:
+            # Part of the balance: the window may not open a contact below what the rest
+            # of the grasp presses against it (force tracking keeps the paper's window).
+            window = opposed_ceiling(window, contact, self.config.f_hard)
         lin = self._linearise(contact, J_all, c, window)
         if self.config.cone_pass_through and window.at_limit.any():
             window = pass_operator_closing(window, lin.fhat, self.config.f_hard)

@@ -49,6 +49,13 @@ def test_a_contact_moving_on_its_pad_holds_that_hands_fingers_closed() -> None:
     assert (out[others] == -0.1).all()  # nor are the arm and ab/adduction joints held
     # Closing corrections pass.
     assert (gate.hold_closed(np.full(56, 0.1), dq_prev)[right_flex] == 0.1).all()
+    # Only the residual's opening is held: one that had closed a finger may give it back
+    # to the operator's command, not below it (no ratchet on closing), and an opening
+    # already applied is kept.
+    give_back = gate.hold_closed(np.full(56, 0.2), np.full(56, 0.5))
+    assert (give_back[right_flex] == 0.2).all()
+    assert (gate.hold_closed(np.full(56, -0.2), np.full(56, 0.5))[right_flex] == 0.0).all()
+    assert (gate.hold_closed(np.full(56, -0.5), np.full(56, -0.3))[right_flex] == -0.3).all()
 
 
 def test_slow_contacts_and_newly_touching_pads_are_not_slips() -> None:
