@@ -30,13 +30,12 @@ from dexteleop.residual.friction_cones import ConeWindow
 def opposed_ceiling(window: ConeWindow, contact: ContactEstimate, f_hard: float) -> ConeWindow:
     """``window`` with each active contact's ceiling raised to its balance demand [N]."""
     upper = window.upper.copy()
-    forces = np.where(contact.active[:, None], contact.forces, 0.0)
     for group in contact.groups:
         idx = [i for i in group if contact.active[i]]
         if len(idx) < 2:
             continue
-        total = forces[idx].sum(axis=0)
-        for i in idx:
-            demand = max(0.0, -float((total - forces[i]) @ window.directions[i]))
-            upper[i] = max(upper[i], min(demand, f_hard))
+        f = contact.forces[idx]
+        others = f.sum(axis=0) - f  # (a, 3): the rest of the group's push, per contact
+        demand = np.maximum(-np.einsum("ij,ij->i", others, window.directions[idx]), 0.0)
+        upper[idx] = np.maximum(upper[idx], np.minimum(demand, f_hard))
     return window._replace(upper=upper)

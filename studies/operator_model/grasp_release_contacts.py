@@ -37,22 +37,26 @@ def _one(job: tuple[int, str, dict[str, float]]) -> str:
     seed, method, residual = job
     rows: list[dict] = []
     seats: list = []
+    # Geom ids of the holder and of the right hand's links, resolved on the first tick.
+    holder: set[int] = set()
+    right: set[int] = set()
 
     def on_tick(k: int, robot, teleop) -> None:
         m, d = robot.sim.model, robot.sim.data
         if not seats:
             seats.append(robot.sim.task.holder_rest_position())
+            for g in range(m.ngeom):
+                name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
+                body = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.geom_bodyid[g]) or ""
+                if name.startswith("holder"):
+                    holder.add(g)
+                elif body.startswith("right_"):
+                    right.add(g)
         ball = robot.sim.task.state(m, d).objects["ball"]
         on_ring = False
         for c in d.contact[: d.ncon]:
-            names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "" for g in c.geom]
-            bodies = [
-                mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.geom_bodyid[g]) for g in c.geom
-            ]
-            if any(n.startswith("holder") for n in names) and any(
-                (b or "").startswith("right_") for b in bodies
-            ):
-                on_ring = True
+            pair = {int(c.geom[0]), int(c.geom[1])}
+            on_ring |= bool(pair & holder and pair & right)
         rows.append(
             {
                 "pos": ball.pos.copy(),
