@@ -51,12 +51,12 @@ test: setup
 	bash scripts/system_deps.sh
 	$(PY) -m ruff check dexteleop tests benchmarks studies scripts
 	.venv/bin/lint-imports
-	$(PY) -m pytest -n auto --dist worksteal
+	$(PY) -m pytest -n auto --dist loadgroup
 
 # The test suite with line coverage of dexteleop/ (commands run as child processes are not
 # measured).
 coverage: setup
-	$(PY) -m pytest -n auto --dist worksteal --cov=dexteleop --cov-report=term-missing:skip-covered
+	$(PY) -m pytest -n auto --dist loadgroup --cov=dexteleop --cov-report=term-missing:skip-covered
 
 lint: setup
 	$(PY) -m ruff check dexteleop tests benchmarks studies scripts

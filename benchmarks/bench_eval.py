@@ -1,4 +1,4 @@
-"""Replay-evaluation budget: 100 trials x 4 methods x 2 tasks with ``dexteleop-eval`` (<= 15 min).
+"""Replay-evaluation budget: 100 trials x 4 methods x 2 tasks with ``dexteleop-eval`` (<= 10 min).
 
 Runs the command users run (``python -m dexteleop.cli.eval``, local process pool, no
 cameras) in a subprocess, timing the whole command (trajectory recording, worker start,
@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from bench_report import machine, publish
 
-BUDGET_S = 15 * 60
+BUDGET_S = 10 * 60  # DESIGN.md
 
 
 def main() -> None:

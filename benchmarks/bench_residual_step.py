@@ -10,7 +10,7 @@ the teleoperator and the evaluation make, and the time of each call is recorded 
 Jacobians and frames come from the robot model, outside the residual, as in the
 teleoperator). Usage: ``python benchmarks/bench_residual_step.py [--trajectory NPZ]``;
 writes ``benchmarks/results/residual_step.json``. Budget: the teleop step's (DESIGN.md,
-p50 <= 2.5 ms for the whole step), of which the residual is a part.
+p50 <= 1.0 ms for the whole step), of which the residual is a part.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ The scripted operator's frames are generated up front (they stand for the headse
 only the teleoperator's own work is timed: ``send_feedback`` + ``get_action`` on a
 ball-assembly episode in the simulator (contacts included). Usage:
 ``python benchmarks/bench_teleop_step.py``; writes ``benchmarks/results/teleop_step.json``.
-Budget (DESIGN.md): p50 <= 2.5 ms.
+Budget (DESIGN.md): p50 <= 1.0 ms.
 """
 
 from __future__ import annotations
@@ -24,6 +24,8 @@ from dexteleop.tracking.tracking_frame import TrackingFrame
 from dexteleop.tracking.tracking_source import TrackingSource
 
 RESULTS = Path(__file__).resolve().parent / "results"
+# DESIGN.md, "Performance budgets": the whole teleop step, p50 [ms].
+BUDGET_P50_MS = 1.0
 
 
 class PregeneratedSource(TrackingSource):
@@ -65,8 +67,8 @@ def main() -> None:
         "p50_ms": float(np.median(ms)),
         "p99_ms": float(np.percentile(ms, 99)),
         "mean_ms": float(ms.mean()),
-        "budget": {"p50_ms": 2.5},
-        "meets_budget": bool(np.median(ms) <= 2.5),
+        "budget": {"p50_ms": BUDGET_P50_MS},
+        "meets_budget": bool(np.median(ms) <= BUDGET_P50_MS),
     }
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "teleop_step.json").write_text(json.dumps(result, indent=2) + "\n")

@@ -54,9 +54,56 @@ def run_lerobot_cli():
     return run
 
 
+# Fixtures of these scopes are built once per pytest-xdist worker that runs a test needing
+# them, so the tests sharing one are sent to the same worker (``--dist loadgroup``).
+_SHARED_SCOPES = ("module", "package", "session")
+
+
+def _shared_fixture_owners(item: pytest.Item) -> list[str]:
+    """The test files and folders (``baseid``) whose module-or-wider fixtures ``item``
+    uses. Fixtures of plugins and of this file are cheap and not counted."""
+    info = getattr(item, "_fixtureinfo", None)
+    if info is None:
+        return []
+    return [
+        defs[-1].baseid
+        for name in info.names_closure
+        if (defs := info.name2fixturedefs.get(name))
+        and defs[-1].scope in _SHARED_SCOPES
+        and defs[-1].baseid not in ("", "tests")
+    ]
+
+
+def _fixture_groups(items: list[pytest.Item]) -> dict[str, str]:
+    """Owner -> group name: owners used together by any test are one group (union-find),
+    named after its shortest owner."""
+    parent: dict[str, str] = {}
+
+    def root(x: str) -> str:
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for item in items:
+        owners = _shared_fixture_owners(item)
+        for o in owners:
+            parent.setdefault(o, o)
+        for o in owners[1:]:
+            a, b = sorted((root(owners[0]), root(o)), key=lambda v: (len(v), v))
+            parent[b] = a
+    return {o: root(o) for o in parent}
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Files with slow tests first, each file's tests kept together and in order: spread
-    over pytest-xdist's workers at the start, the long ones do not leave one worker busy
-    while the other idles, and a module's fixtures are built once."""
+    """Tests that share a module-or-wider fixture go to one pytest-xdist worker (an
+    ``xdist_group`` named after the fixture's file or folder), so that the fixture is built
+    once; files with slow tests come first, so the long ones do not leave one worker busy
+    while the other idles at the end."""
+    groups = _fixture_groups(items)
+    for item in items:
+        owners = _shared_fixture_owners(item)
+        if owners:
+            item.add_marker(pytest.mark.xdist_group(groups[owners[0]]))
     slow_files = {item.path for item in items if item.get_closest_marker("slow") is not None}
     items.sort(key=lambda item: item.path not in slow_files)
