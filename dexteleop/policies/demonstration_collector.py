@@ -20,6 +20,7 @@ import multiprocessing
 import os
 import shutil
 import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -124,10 +125,16 @@ class DemonstrationCollector:
         self.opts = opts
         self.root = opts.resolved_root()
 
-    def run(self) -> CollectionReport:
+    def run(self, worker_setup: Callable[[int], None] | None = None) -> CollectionReport:
         """Collect, merge and write the summary; returns the report (``complete`` False
         when the attempt cap ran out first: the kept demonstrations are merged all the
-        same). Raises :class:`ConfigError` when none was kept."""
+        same). Raises :class:`ConfigError` when none was kept.
+
+        Args:
+            worker_setup: called with the worker index in each worker process before it
+                collects (a picklable module-level callable; with one worker, in this
+                process), e.g. to perturb what the robot executes in a study.
+        """
         opts = self.opts
         if self.root.exists():
             raise ConfigError(
@@ -137,16 +144,19 @@ class DemonstrationCollector:
         shard_dir = self.root.with_name(self.root.name + ".shards")
         shutil.rmtree(shard_dir, ignore_errors=True)
         quotas = worker_quotas(opts.num_demonstrations, workers)
-        jobs = [(opts, w, workers, quotas[w], shard_dir / f"worker_{w}") for w in range(workers)]
+        jobs = [
+            (worker_setup, opts, w, workers, quotas[w], shard_dir / f"worker_{w}")
+            for w in range(workers)
+        ]
         t0 = time.perf_counter()
         if workers == 1:
-            shards = [collect_shard(*jobs[0])]
+            shards = [_setup_and_collect(*jobs[0])]
         else:
             # Spawned, not forked: a fork of a process with threads (torch's, a test
             # runner's) can inherit a held lock and hang.
             spawn = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(workers, mp_context=spawn) as pool:
-                shards = list(pool.map(collect_shard, *zip(*jobs, strict=True)))
+                shards = list(pool.map(_setup_and_collect, *zip(*jobs, strict=True)))
         kept = sum(len(s.kept) for s in shards)
         if kept == 0:
             shutil.rmtree(shard_dir, ignore_errors=True)
@@ -195,6 +205,20 @@ def make_demonstrator(opts: CollectOptions) -> tuple[Any, Any, Any]:
     teleop_cfg.scripted.seed = opts.operator_seed
     imperfections = operator_imperfections({"scale": opts.operator_scale}, enabled=True)
     return DexTeleopBimanual(robot_cfg), DexTeleopQuest(teleop_cfg), imperfections
+
+
+def _setup_and_collect(
+    worker_setup: Callable[[int], None] | None,
+    opts: CollectOptions,
+    worker: int,
+    workers: int,
+    quota: int,
+    root: Path,
+) -> ShardReport:
+    """:func:`collect_shard` after the caller's per-worker setup (if any)."""
+    if worker_setup is not None:
+        worker_setup(worker)
+    return collect_shard(opts, worker, workers, quota, root)
 
 
 def collect_shard(

@@ -168,3 +168,31 @@ def test_a_collection_short_of_its_count_keeps_what_it_collected(
     assert summary["complete"] is False and summary["requested"] == 2
     assert summary["kept_attempts"] == [0]
     assert LeRobotDataset(REPO, root=root).num_episodes == 1
+
+
+def test_worker_setup_runs_in_the_worker_before_its_first_attempt(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import dexteleop.evaluation.nominal_trajectory as nominal
+    import dexteleop.policies.demonstration_collector as collector
+
+    real_attempt = collector.run_attempt
+    monkeypatch.setattr(nominal, "scripted_tick_cap", lambda *a: 5)
+    events: list[str] = []
+
+    def attempt(opts, robot, teleop, writer, imperfections, k):
+        events.append(f"attempt {k}")
+        return real_attempt(opts, robot, teleop, writer, imperfections, k)
+
+    monkeypatch.setattr(collector, "run_attempt", attempt)
+    opts = CollectOptions(
+        num_demonstrations=1,
+        max_attempts=1,
+        workers=1,
+        cameras={},
+        repo_id=REPO,
+        root=tmp_path / "setup",
+    )
+    with pytest.raises(ConfigError, match="kept 0 of 1"):  # 5 ticks place no ball
+        DemonstrationCollector(opts).run(worker_setup=lambda w: events.append(f"setup {w}"))
+    assert events == ["setup 0", "attempt 0"]
