@@ -74,7 +74,7 @@ def _shared_fixture_owners(item: pytest.Item) -> list[str]:
     ]
 
 
-def _fixture_groups(items: list[pytest.Item]) -> dict[str, str]:
+def _fixture_groups(owners_per_item: list[list[str]]) -> dict[str, str]:
     """Owner -> group name: owners used together by any test are one group (union-find),
     named after its shortest owner."""
     parent: dict[str, str] = {}
@@ -85,8 +85,7 @@ def _fixture_groups(items: list[pytest.Item]) -> dict[str, str]:
             x = parent[x]
         return x
 
-    for item in items:
-        owners = _shared_fixture_owners(item)
+    for owners in owners_per_item:
         for o in owners:
             parent.setdefault(o, o)
         for o in owners[1:]:
@@ -100,9 +99,9 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     ``xdist_group`` named after the fixture's file or folder), so that the fixture is built
     once; files with slow tests come first, so the long ones do not leave one worker busy
     while the other idles at the end."""
-    groups = _fixture_groups(items)
-    for item in items:
-        owners = _shared_fixture_owners(item)
+    owners_per_item = [_shared_fixture_owners(item) for item in items]
+    groups = _fixture_groups(owners_per_item)
+    for item, owners in zip(items, owners_per_item, strict=True):
         if owners:
             item.add_marker(pytest.mark.xdist_group(groups[owners[0]]))
     slow_files = {item.path for item in items if item.get_closest_marker("slow") is not None}
