@@ -56,9 +56,9 @@ _PALM_RADIUS = 0.03
 # Fingertip-sphere grasp: the opposed thumb tip (wrist frame: 6 cm palmar, 6.5 cm along
 # the hand, under the index metacarpal), and the fraction of the way to the index and
 # middle tips it travels as the closure goes from 0 to 1.
-_SPHERE_THUMB = (-0.012, -0.060, -0.065)
+SPHERE_THUMB = (-0.012, -0.060, -0.065)
 _SPHERE_THUMB_TRAVEL = 0.3
-_THUMB_CACHE: dict[float, tuple[NDArray, NDArray, NDArray]] = {}
+_THUMB_CACHE: dict[tuple, tuple[NDArray, NDArray, NDArray]] = {}
 # Hand poses kept per model (each 26 joints: about 1.2 kB).
 _POSE_CACHE_SIZE = 256
 _LONG_FINGERS = ("index", "middle", "ring", "little")
@@ -112,12 +112,29 @@ class HumanHandModel:
 
     Args:
         scale: uniform size factor (1 = average adult).
+        sphere_thumb: where the fingertip-sphere grasp opposes the thumb tip at closure 0,
+            right-hand wrist frame of the average hand [m] (scaled with the hand);
+            :data:`SPHERE_THUMB` by default. Operators shape this grasp for the object and
+            the robot hand they watch (a task plans it on the robot hand).
     """
 
-    def __init__(self, scale: float = 1.0) -> None:
+    def __init__(
+        self, scale: float = 1.0, sphere_thumb: tuple[float, float, float] | None = None
+    ) -> None:
         if not 0.5 <= scale <= 1.5:
             raise ConfigError(f"hand scale is {scale!r}; expected 0.5..1.5 (1 = average adult)")
+        thumb = np.asarray(SPHERE_THUMB if sphere_thumb is None else sphere_thumb, dtype=float)
+        if thumb.shape != (3,) or not np.isfinite(thumb).all() or np.linalg.norm(thumb) > 0.15:
+            raise ConfigError(
+                f"sphere_thumb is {sphere_thumb!r}; expected 3 finite numbers within 0.15 m "
+                "of the wrist (wrist frame, m)"
+            )
         self.scale = float(scale)
+        self.sphere_thumb: tuple[float, float, float] = (
+            float(thumb[0]),
+            float(thumb[1]),
+            float(thumb[2]),
+        )
         self._grid_n = 6
         self._build_thumb_tables()
         # Poses by (shape, side): a script holds a shape for whole phases (a carry, a stir),
@@ -237,11 +254,11 @@ class HumanHandModel:
         tips = 0.5 * (
             self._finger_chain("index", g)[0][-1] + self._finger_chain("middle", g)[0][-1]
         )
-        opposed = np.asarray(_SPHERE_THUMB) * self.scale
+        opposed = np.asarray(self.sphere_thumb) * self.scale
         return opposed + _SPHERE_THUMB_TRAVEL * closure * (tips - opposed)
 
     def _build_thumb_tables(self) -> None:
-        key = round(self.scale, 6)
+        key = (round(self.scale, 6), self.sphere_thumb)
         if key in _THUMB_CACHE:
             self._thumb_grid, self._pinch_thumb, self._sphere_grid = _THUMB_CACHE[key]
             return

@@ -177,6 +177,10 @@ class OperatorScript:
         checks: how a failed grasp is seen and retried.
         waits: when one hand waits for the other.
         settles: where a hand waits for its robot hand to come to rest.
+        sphere_thumb: where this task's fingertip-sphere grasp puts the operator's thumb
+            tip (:class:`~dexteleop.sim_operator.human_hand_model.HumanHandModel`), m: a hand
+            shape the operator learns by watching the robot hand; the model's default if
+            ``None``.
     """
 
     hands: dict[Side, Sequence[HandKeyframe]]
@@ -187,6 +191,7 @@ class OperatorScript:
     checks: tuple[GraspCheck, ...] = ()
     waits: tuple[Wait, ...] = ()
     settles: tuple[Settle, ...] = ()
+    sphere_thumb: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         for side, kfs in self.hands.items():

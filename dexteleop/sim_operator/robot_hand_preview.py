@@ -36,6 +36,8 @@ class RobotHandPreview:
         side: ``"left"`` or ``"right"``.
         operator_scale: size of the scripted operator's hand (1 = average adult).
         robot_hand_scale: the retargeter's robot / operator hand size.
+        sphere_thumb: the hand model's fingertip-sphere thumb placement
+            (:class:`HumanHandModel`), m; the model's default if ``None``.
     """
 
     def __init__(
@@ -43,9 +45,10 @@ class RobotHandPreview:
         side: Side,
         operator_scale: float = 1.0,
         robot_hand_scale: float = DEFAULT_HAND_SCALE,
+        sphere_thumb: tuple[float, float, float] | None = None,
     ) -> None:
         self.side: Side = side
-        self.model = HumanHandModel(operator_scale)
+        self.model = HumanHandModel(operator_scale, sphere_thumb)
         # Settled poses: the output filter does not change where the solver settles, only
         # how fast the output gets there, so the preview runs the solver unfiltered.
         self.retargeter = HandRetargeter(side, "dexpilot_pip", hand_scale=robot_hand_scale)

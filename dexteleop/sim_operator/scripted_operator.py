@@ -102,7 +102,7 @@ class ScriptedOperator(TrackingSource):
         self.seed = int(seed)
         self.rate_hz = float(rate_hz)
         self.operator_to_robot = operator_to_robot or OperatorToRobotConfig()
-        self.model = HumanHandModel(hand_scale)
+        self.model = HumanHandModel(hand_scale, script.sphere_thumb)
         self._clock = clock or time.monotonic
         self._loop = loop
         self._t_start: float | None = None

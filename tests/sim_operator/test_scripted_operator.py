@@ -146,8 +146,10 @@ def test_over_closure_squeezes_through_the_ball():
 
     exact = aperture(OperatorImperfections.none())
     squeezed = aperture(dataclasses.replace(OperatorImperfections.none(), over_closure=0.15))
-    # The robot's thumb and fingertips close on the ball surface (5 mm pads)...
-    assert abs(exact - 2 * (R_BALL + 0.005)) < 0.005
+    # The robot's thumb and fingertips close on the ball surface (5 mm pads; the human
+    # tips scaled about the wrist stand in for the robot's pads, to within a centimetre:
+    # tests/tasks/ball_assembly/test_ball_script_plan.py checks the robot's own)...
+    assert abs(exact - 2 * (R_BALL + 0.005)) < 0.01
     assert squeezed < exact - 0.01  # ...and over-closure pushes them inside it
 
 
@@ -179,6 +181,20 @@ def test_sphere_grasp_thumb_opposes_the_fingertips():
     # Thumb under the palm (-Y), nearer the wrist than the fingertips (-Z is forward).
     assert tips[0][1] < -0.04 and tips[0][2] > tips[1][2] + 0.05
     assert gap(closed) < gap(tips) - 0.03  # closing shrinks the aperture
+
+
+def test_a_task_places_the_sphere_grasp_thumb_and_the_operator_uses_it():
+    g = GraspParams(1.0, 0.0, 0.0, 1.0)
+    target = (-0.012, -0.048, -0.075)
+    tip, default = HumanHandModel(sphere_thumb=target).fingertips(g)[0], MODEL.fingertips(g)[0]
+    # The thumb goes towards the placement (the chain's limits stop it short of some).
+    assert np.linalg.norm(tip - target) < np.linalg.norm(default - target) - 0.005
+    assert tip[1] > default[1] + 0.015  # less palmar, as placed
+    with pytest.raises(ConfigError, match="sphere_thumb"):
+        HumanHandModel(sphere_thumb=(0.0, float("nan"), 0.0))
+    # The operator poses its hand with the script's placement.
+    s = dataclasses.replace(_ball_script(), sphere_thumb=target)
+    assert ScriptedOperator(s).model.sphere_thumb == target
 
 
 def test_stir_script_circles_the_robot_spoon_tip_inside_the_cup():
