@@ -146,10 +146,8 @@ def test_over_closure_squeezes_through_the_ball():
 
     exact = aperture(OperatorImperfections.none())
     squeezed = aperture(dataclasses.replace(OperatorImperfections.none(), over_closure=0.15))
-    # The robot's thumb and fingertips close on the ball surface (5 mm pads; the human
-    # tips scaled about the wrist stand in for the robot's pads, to within a centimetre:
-    # tests/tasks/ball_assembly/test_ball_script_plan.py checks the robot's own)...
-    assert abs(exact - 2 * (R_BALL + 0.005)) < 0.01
+    # The robot's thumb and fingertips close on the ball surface (5 mm pads)...
+    assert abs(exact - 2 * (R_BALL + 0.005)) < 0.005
     assert squeezed < exact - 0.01  # ...and over-closure pushes them inside it
 
 

@@ -45,29 +45,11 @@ from dexteleop.spatial import quat_to_matrix
 _BALL_GRASP_PITCH = 0.5
 _SEAT_DEPTH = 0.01
 _SQUEEZE = 0.0
-# Where the operator's thumb tip goes for this grasp (wrist frame, m): 12 mm less palmar
-# and 10 mm further along the hand than the hand model's default fingertip-sphere thumb
-# (the model's thumb reaches it 19 mm less palmar than the default's tip), planned on the
-# robot hand. With the default the retargeted Sharpa thumb sits at its CMC
-# abduction stop (-0.349 rad) at every closure, which is also the joint the residual
-# needs to take the thumb off the ball: with the thumb pressing first and hard, the force
-# window stopped the fingers and the ball was squeezed out (studies/operator_model,
-# "Why the residual loses lifts"). Here every thumb joint stays at least 0.08 rad inside
-# its limits at the contact closure (tests/tasks/ball_assembly/test_ball_script_plan.py).
-# Chosen among placements 8-16 mm less palmar on development seeds only (1000-1019 and
-# 8400-8419, dexteleop in the loop): lifted 19 and 20 of 20, against 14 and 16 with the
-# default; studies/operator_model/README.md, "A thumb off its stop".
-BALL_SPHERE_THUMB = (-0.012, -0.048, -0.075)
 # Release over the socket: the hand opens flat while the wrist moves _RELEASE_DRAW [m]
-# horizontally towards the side where the open robot hand's thumb lies, drawing the thumb
-# off the ball; then the operator waits _RELEASE_WAIT [s] before lifting. With the thumb
-# planned off its stop the carried ball rides up against the palm, and the flat hand's
-# thumb rests on the ball's side at its equator (13 N, development seed 1003): drawn the
-# way the grasp's thumb pad faced (backwards, from the fingers), it stayed there and
-# rolled the ball off the ring as the hand rose (development seeds 1000-1019 and
-# 8400-8419: placed 10 and 12 of 20, against 13 and 12 drawn towards the open thumb).
-# Before that, the ball rode on the thumb and index pads, 3-4 cm under its centre, and the
-# thumb pad had to come out from under it. The sphere grasp's own open
+# horizontally from the fingers towards the thumb's side, drawing the thumb pad off the
+# ball; then the operator waits _RELEASE_WAIT [s] before lifting. The carried ball rides on
+# the thumb and index pads, 3-4 cm under its centre (the over-closing grip pulls it up into
+# the hand), and the thumb pad has to come out from under it. The sphere grasp's own open
 # shape (pre-shape 0.5, closure 0) does not do that: the retargeted thumb swings under the
 # palm into the ball and throws it out of the socket (collection development attempts 0-39
 # of scene 101: 8 placed of 28 carried to the socket, against 13 opening flat;
@@ -129,17 +111,16 @@ def ball_assembly_script(
     # hand's wrist-to-tip vectors scaled by the robot / operator size ratio, so the
     # robot hand is the hand model at that scale, rooted at the same wrist pose.
     pre = GraspParams(1.0, 0.0, 0.0, 1.0)  # open aperture: ~1 cm clearance per side
-    preview = RobotHandPreview(
-        side, robot_hand_scale=robot_hand_scale, sphere_thumb=BALL_SPHERE_THUMB
-    )
+    preview = RobotHandPreview(side, robot_hand_scale=robot_hand_scale)
     contact, centre = robot_sphere_grasp(preview, ball_radius, pre)
     grasp = GraspParams(1.0, contact + _SQUEEZE, 0.0, 1.0)
     # Fingers tipped down so the forearm clears the table with the ball under the fingers.
     q = wrist_orientation(pitch=_BALL_GRASP_PITCH)
     R = quat_to_matrix(q)
-    # Towards the open hand's thumb: the thumb leaves the ball's side, the extended fingers
+    pads = preview.pads(grasp)
+    # Away from the thumb's side: the thumb pad leaves the ball, the extended fingers
     # (~3 cm clear) come no nearer than ~1 cm.
-    draw = R @ (preview.pads(_RELEASE_SHAPE)[0] - centre)
+    draw = R @ (pads[0] - 0.5 * (pads[1] + pads[2]))
     draw[2] = 0.0
     draw *= _RELEASE_DRAW / np.linalg.norm(draw)
     wide = _RELEASE_SHAPE
@@ -220,7 +201,6 @@ def ball_assembly_script(
         # Move and wait: the hand closes once the robot hand has reached the ball, and
         # lines the ball up over the socket once the carried ball has stopped swinging.
         settles=(Settle(side, "close", f"{side}_grasp"), Settle(side, "align", "ball")),
-        sphere_thumb=BALL_SPHERE_THUMB,
     )
 
 

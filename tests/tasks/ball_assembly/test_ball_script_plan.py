@@ -41,18 +41,6 @@ def test_hold_is_a_fingertip_grasp_of_the_robot_pads(plan) -> None:
     assert np.linalg.norm(fingers - P[0]) == pytest.approx(2 * (R_BALL + PAD_RADIUS), abs=0.002)
 
 
-def test_the_robot_thumb_is_planned_off_its_joint_stops(plan) -> None:
-    frames, preview = plan
-    r = preview.retargeter
-    # At the contact closure and half-way to a fist, every thumb joint has room both ways,
-    # so the residual can open the thumb (the hand model's default thumb puts CMC
-    # abduction on its stop at every closure).
-    for closure in (frames["hold"].grasp.closure, 0.5):
-        q = preview.joints(frames["hold"].grasp.with_closure(closure))[:5]
-        margin = np.minimum(q - r.lower[:5], r.upper[:5] - q)
-        assert margin.min() > 0.05, (closure, margin)
-
-
 def test_ball_is_planned_into_the_socket_and_watched_there(plan) -> None:
     frames, preview = plan
     P = _pads_world(frames["place"], preview)
