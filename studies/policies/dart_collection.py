@@ -24,7 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-RIGHT_ARM = slice(28, 34)
+from dexteleop.models.bimanual_constants import ARM_SLICES
+
+RIGHT_ARM = ARM_SLICES["right"]
 
 
 def _install_noise(sigma: float, tau: float, fps: float, worker: int) -> None:
