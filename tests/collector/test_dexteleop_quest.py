@@ -150,9 +150,10 @@ def test_a_few_dropped_frames_hold_then_follow_at_once_without_a_new_ramp() -> N
     assert np.abs(got[42:60] - ref[42:60]).max() < 0.1 * moved
     # A dropout inside the engage ramp neither restarts nor ends it: the command goes on
     # blending (no jump to the target), the ramp ends on time, at tick 15, and the
-    # command follows the operator from there.
+    # command follows the operator from there. What is left is the retargeter's memory
+    # of the missed frame (0.016 rad at tick 6); a restarted ramp lags by 0.43 rad.
     got = _actions([*frames[:5], None, *frames[6:]], cfg)
-    assert np.abs(got[6:40] - ref[6:40]).max() < 0.1 * moved
+    assert np.abs(got[6:40] - ref[6:40]).max() < 0.2 * moved
     # A gap longer than ramp_after_gap_s ramps again, and 0 (the scripted operator's
     # default) makes any gap do.
     got = _actions(

@@ -137,17 +137,20 @@ def _robot_grasp(hand) -> tuple[np.ndarray, float]:
 def test_over_closure_squeezes_through_the_ball():
     s = _ball_script()
     cfg = OperatorToRobotConfig()
-    t_hold = next(k.t for k in s.hands["right"] if k.label == "hold")
-    k = round(t_hold * 30)
+    # At the end of the close, before the script's own squeeze past contact.
+    t_close = next(k.t for k in s.hands["right"] if k.label == "close")
+    k = round(t_close * 30)
 
     def aperture(imp):
-        f = next(f for f in ScriptedOperator(s, imp).frames(t_hold + 0.1) if f.seq == k)
+        f = next(f for f in ScriptedOperator(s, imp).frames(t_close + 0.1) if f.seq == k)
         return _robot_grasp(xr_to_world(f, cfg).right)[1]
 
     exact = aperture(OperatorImperfections.none())
     squeezed = aperture(dataclasses.replace(OperatorImperfections.none(), over_closure=0.15))
-    # The robot's thumb and fingertips close on the ball surface (5 mm pads)...
-    assert abs(exact - 2 * (R_BALL + 0.005)) < 0.005
+    # The robot's thumb and fingertips close on the ball surface (5 mm pads; the scaled
+    # human tips stand in for the retargeted pads to within 8 mm, the exact pads are
+    # checked in tests/tasks/ball_assembly/test_ball_script_plan.py)...
+    assert abs(exact - 2 * (R_BALL + 0.005)) < 0.01
     assert squeezed < exact - 0.01  # ...and over-closure pushes them inside it
 
 
@@ -160,7 +163,7 @@ def test_ball_script_phases_in_world_frame():
     }
     centre = lambda t: _robot_grasp(frames[round(t * 30)].right)[0]  # noqa: E731
     t_of = {k.label: k.t for k in s.hands["right"]}
-    hold, lifted, placed = t_of["hold"], t_of["lift"], t_of["place"]
+    hold, lifted, placed = t_of["close"], t_of["lift"], t_of["place"]
     # The robot hand's grasp centre is on the ball when holding, then lifted and placed.
     np.testing.assert_allclose(centre(hold)[:2], BALL[:2], atol=0.01)
     assert centre(hold)[2] == pytest.approx(BALL[2], abs=0.03)

@@ -1,4 +1,4 @@
-"""The scripted operator's Ball Assembly: reach, pinch the ball at its equator, carry, place.
+"""The scripted operator's Ball Assembly: reach, pinch the ball below its equator, carry, place.
 
 Like a person looking at the table, the script uses only where the ball starts and where
 it should go; it never reads the simulator. Positions in the robot world (Z up, X forward,
@@ -33,7 +33,8 @@ from dexteleop.sim_operator.wrist_correction import Aim
 from dexteleop.spatial import quat_to_matrix
 
 # Ball grasp: wrist pitch [rad], how much lower the hand goes than the robot's pad
-# midpoint on the ball centre [m], and the closure added past first contact [closure units].
+# midpoint on the ball centre [m], and the closure added past first contact while the ball
+# is held [closure units].
 # A fingertip (precision) grasp, as the paper's residual assumes (it senses and corrects the
 # fingertip pads only): the robot's pads meet the ball 1 cm below its equator, so the
 # squeeze cradles it (development seeds 1000-1009, dexteleop in the loop, settling before
@@ -44,12 +45,44 @@ from dexteleop.spatial import quat_to_matrix
 # robot's pads by 2-4 cm, so the ball was carried off-centre and placed beside the socket.
 _BALL_GRASP_PITCH = 0.5
 _SEAT_DEPTH = 0.01
-_SQUEEZE = 0.0
+# The squeeze: the hand closes to first contact, then holds the ball squeezed from the
+# hold to the alignment over the socket and eases back to contact as it sets the ball
+# down. Closing only to contact is a grasp without force: with the thumb planned off its
+# stop (below) the perfect operator's robot hand touched the ball with the thumb alone
+# (3-4 N) and lifted nothing (operator seed 0, traced). Squeezing during the close instead
+# of after it made the over-closing operator close several times faster (the over-closure
+# ramps in with the closure) and lost lifts (development seeds 1000-1019: 16 of 20 against
+# 19); squeezed after the close, that operator's command is unchanged (its over-closure
+# already takes the hand to a fist; seed 1003 recorded both ways: bit-identical).
+_SQUEEZE = 0.3
+# Where the operator's thumb tip goes for this grasp (wrist frame, m): 12 mm less palmar
+# and 10 mm further along the hand than the hand model's default fingertip-sphere thumb
+# (the model's thumb reaches it 19 mm less palmar than the default's tip), planned on the
+# robot hand. With the default the retargeted Sharpa thumb sits at its CMC
+# abduction stop (-0.349 rad) at every closure, which is also the joint the residual
+# needs to take the thumb off the ball: with the thumb pressing first and hard, the force
+# window stopped the fingers and the ball was squeezed out (studies/operator_model,
+# "Why the residual loses lifts"). Here every thumb joint stays at least 0.08 rad inside
+# its limits at the contact closure (tests/tasks/ball_assembly/test_ball_script_plan.py).
+# Chosen among placements 8-16 mm less palmar on development seeds only (1000-1019 and
+# 8400-8419, dexteleop in the loop): lifted 19 and 20 of 20, against 14 and 16 with the
+# default; studies/operator_model/README.md, "A thumb off its stop".
+BALL_SPHERE_THUMB = (-0.012, -0.048, -0.075)
 # Release over the socket: the hand opens flat while the wrist moves _RELEASE_DRAW [m]
-# horizontally from the fingers towards the thumb's side, drawing the thumb pad off the
-# ball; then the operator waits _RELEASE_WAIT [s] before lifting. The carried ball rides on
-# the thumb and index pads, 3-4 cm under its centre (the over-closing grip pulls it up into
-# the hand), and the thumb pad has to come out from under it. The sphere grasp's own open
+# horizontally away from both places the thumb touches the ball on its way open: where the
+# grasp's thumb pad holds it (backwards, from the fingers) and where the open robot
+# hand's thumb lies (sideways); then the operator waits _RELEASE_WAIT [s] before lifting.
+# How the ball sits in the hand decides which of the two the thumb stays on. The
+# over-closing operator pulls the carried ball up against the palm, and the flat hand's
+# thumb rested on the ball's side (13 N, development seed 1003): drawn only backwards it
+# stayed there and rolled the ball off the ring as the hand rose. The perfect operator
+# carries it lower, in the pads: drawn only sideways, the opening thumb pushed it out of
+# the socket at 17 N (collection scene 11, attempts 0-7: 1 placed of 8, against 8 of 8
+# drawn both ways). Development seeds 1000-1019 and 8400-8419, over-closing operator:
+# placed 10 and 12 of 20 drawn backwards, 13 and 12 sideways, 13 and 12 both ways.
+# Before the thumb was planned off its stop, the ball rode on the thumb and index pads,
+# 3-4 cm under its centre, and the thumb pad had to come out from under it. The sphere
+# grasp's own open
 # shape (pre-shape 0.5, closure 0) does not do that: the retargeted thumb swings under the
 # palm into the ball and throws it out of the socket (collection development attempts 0-39
 # of scene 101: 8 placed of 28 carried to the socket, against 13 opening flat;
@@ -86,10 +119,10 @@ def ball_assembly_script(
     The hand approaches from above, palm down with the fingers tipped down, its
     fingertip-sphere grasp opened around the ball, and closes thumb against fingers.
     The wrist is planned so that the *robot* hand's pads (:class:`RobotHandPreview`, as an
-    operator watching the robot learns) meet the ball at its equator, a fingertip grasp,
-    and the closure is the one at which they touch it (the operator's over-closure adds
-    more). At the socket the fingers extend, the thumb is drawn off the ball, and the hand
-    waits before it retreats.
+    operator watching the robot learns) meet the ball 1 cm below its equator, a fingertip grasp,
+    and the hand closes to the closure at which they touch it, then holds the ball squeezed
+    past it (the operator's over-closure adds more). At the socket the fingers extend, the
+    wrist is drawn away from the thumb's contacts, and the hand waits before it retreats.
 
     Args:
         ball_position: ball centre at start, m.
@@ -111,17 +144,24 @@ def ball_assembly_script(
     # hand's wrist-to-tip vectors scaled by the robot / operator size ratio, so the
     # robot hand is the hand model at that scale, rooted at the same wrist pose.
     pre = GraspParams(1.0, 0.0, 0.0, 1.0)  # open aperture: ~1 cm clearance per side
-    preview = RobotHandPreview(side, robot_hand_scale=robot_hand_scale)
+    preview = RobotHandPreview(
+        side, robot_hand_scale=robot_hand_scale, sphere_thumb=BALL_SPHERE_THUMB
+    )
     contact, centre = robot_sphere_grasp(preview, ball_radius, pre)
-    grasp = GraspParams(1.0, contact + _SQUEEZE, 0.0, 1.0)
+    grasp = GraspParams(1.0, contact, 0.0, 1.0)
+    held = grasp.with_closure(contact + _SQUEEZE)
     # Fingers tipped down so the forearm clears the table with the ball under the fingers.
     q = wrist_orientation(pitch=_BALL_GRASP_PITCH)
     R = quat_to_matrix(q)
+    # Away from the grasp's thumb pad and from the open hand's thumb alike (the mean of the
+    # two horizontal directions): the thumb leaves the ball, the extended fingers (~3 cm
+    # clear) come no nearer than ~1 cm.
     pads = preview.pads(grasp)
-    # Away from the thumb's side: the thumb pad leaves the ball, the extended fingers
-    # (~3 cm clear) come no nearer than ~1 cm.
-    draw = R @ (pads[0] - 0.5 * (pads[1] + pads[2]))
-    draw[2] = 0.0
+    away = (
+        R @ (pads[0] - 0.5 * (pads[1] + pads[2])),
+        R @ (preview.pads(_RELEASE_SHAPE)[0] - centre),
+    )
+    draw = sum(np.array([d[0], d[1], 0.0]) / float(np.hypot(d[0], d[1])) for d in away)
     draw *= _RELEASE_DRAW / np.linalg.norm(draw)
     wide = _RELEASE_SHAPE
 
@@ -152,10 +192,10 @@ def ball_assembly_script(
         (t0 + t, p, qq, g, lab)
         for t, p, qq, g, lab in (
             (0.7, at(ball, grasp), q, grasp, "close"),
-            (1.0, at(ball, grasp), q, grasp, "hold"),
-            (2.0, at(lift, grasp), q, grasp, "lift"),
-            (3.7, at(over_holder, grasp), q, grasp, "transport"),
-            (3.7 + _ALIGN_S, at(over_holder, grasp), q, grasp, "align"),
+            (1.0, at(ball, held), q, held, "hold"),
+            (2.0, at(lift, held), q, held, "lift"),
+            (3.7, at(over_holder, held), q, held, "transport"),
+            (3.7 + _ALIGN_S, at(over_holder, held), q, held, "align"),
             (4.7 + _ALIGN_S, at(aim, grasp), q, grasp, "place"),
             (5.4 + _ALIGN_S, at(aim + draw, wide), q, wide, "release"),
             (5.4 + _ALIGN_S + _RELEASE_WAIT, at(aim + draw, wide), q, wide, "wait"),
@@ -201,6 +241,7 @@ def ball_assembly_script(
         # Move and wait: the hand closes once the robot hand has reached the ball, and
         # lines the ball up over the socket once the carried ball has stopped swinging.
         settles=(Settle(side, "close", f"{side}_grasp"), Settle(side, "align", "ball")),
+        sphere_thumb=BALL_SPHERE_THUMB,
     )
 
 

@@ -29,9 +29,9 @@ def _pads_world(kf, preview):
     return np.asarray(kf.position) + preview.pads(kf.grasp) @ R.T
 
 
-def test_hold_is_a_fingertip_grasp_of_the_robot_pads(plan) -> None:
+def test_close_is_a_fingertip_grasp_of_the_robot_pads(plan) -> None:
     frames, preview = plan
-    P = _pads_world(frames["hold"], preview)
+    P = _pads_world(frames["close"], preview)
     fingers = 0.5 * (P[1] + P[2])
     # The robot's thumb and index/middle pads meet the ball just below its equator (a
     # fingertip grasp that cradles it, not a cage 2.5 cm lower), across its diameter.
@@ -39,6 +39,30 @@ def test_hold_is_a_fingertip_grasp_of_the_robot_pads(plan) -> None:
     assert 0.0 < ts._SEAT_DEPTH < 0.3 * R_BALL
     np.testing.assert_allclose(0.5 * (P[0] + fingers), BALL - seat, atol=0.004)
     assert np.linalg.norm(fingers - P[0]) == pytest.approx(2 * (R_BALL + PAD_RADIUS), abs=0.002)
+
+
+def test_the_ball_is_held_squeezed_past_contact_and_set_down_at_contact(plan) -> None:
+    frames, _ = plan
+    contact = frames["close"].grasp.closure
+    # Closing to contact alone is a grasp without force (the perfect operator lifted
+    # nothing); the squeeze comes after the close, so the over-closing operator's close
+    # keeps its pace, and eases off as the ball is set into the socket.
+    for label in ("hold", "lift", "transport", "align"):
+        assert frames[label].grasp.closure == pytest.approx(contact + ts._SQUEEZE)
+    assert ts._SQUEEZE > 0.1
+    assert frames["place"].grasp.closure == pytest.approx(contact)
+
+
+def test_the_robot_thumb_is_planned_off_its_joint_stops(plan) -> None:
+    frames, preview = plan
+    r = preview.retargeter
+    # At the contact closure and half-way to a fist, every thumb joint has room both ways,
+    # so the residual can open the thumb (the hand model's default thumb puts CMC
+    # abduction on its stop at every closure).
+    for closure in (frames["close"].grasp.closure, 0.5):
+        q = preview.joints(frames["hold"].grasp.with_closure(closure))[:5]
+        margin = np.minimum(q - r.lower[:5], r.upper[:5] - q)
+        assert margin.min() > 0.05, (closure, margin)
 
 
 def test_ball_is_planned_into_the_socket_and_watched_there(plan) -> None:
@@ -62,4 +86,18 @@ def test_release_clears_the_ball_before_the_hand_lifts(plan) -> None:
         # Thumb drawn off and fingers extended: every grasping pad at least 1 cm clear.
         assert gaps.min() > 0.01, gaps
     assert wait.t - release.t >= 0.5  # waits for the ball to settle
+    # The wrist is drawn horizontally away from the grasp's thumb pad (backwards, from the
+    # fingers) and from the open hand's thumb (sideways) alike.
+    draw = np.asarray(release.position) - np.asarray(frames["place"].position)
+    assert abs(draw[2]) < 1e-9 and np.linalg.norm(draw) == pytest.approx(ts._RELEASE_DRAW)
+    R = quat_to_matrix(np.asarray(release.quat_wxyz))
+    close = preview.pads(frames["close"].grasp) @ R.T
+    centre = 0.5 * (close[0] + 0.5 * (close[1] + close[2]))
+    for away in (
+        close[0] - 0.5 * (close[1] + close[2]),
+        preview.pads(release.grasp)[0] @ R.T - centre,
+    ):
+        away[2] = 0.0
+        cos = draw @ away / (np.linalg.norm(draw) * np.linalg.norm(away))
+        assert cos > 0.5, cos
     assert retreat.position[2] > wait.position[2] + 0.1
