@@ -82,12 +82,11 @@ BALL_SPHERE_THUMB = (-0.012, -0.048, -0.075)
 # placed 10 and 12 of 20 drawn backwards, 13 and 12 sideways, 13 and 12 both ways.
 # Before the thumb was planned off its stop, the ball rode on the thumb and index pads,
 # 3-4 cm under its centre, and the thumb pad had to come out from under it. The sphere
-# grasp's own open
-# shape (pre-shape 0.5, closure 0) does not do that: the retargeted thumb swings under the
-# palm into the ball and throws it out of the socket (collection development attempts 0-39
-# of scene 101: 8 placed of 28 carried to the socket, against 13 opening flat;
-# studies/operator_model/README.md). Lifting at once carried the ball, stuck to the thumb
-# pad, out again.
+# grasp's own open shape (pre-shape 0.5, closure 0) does not do that: the retargeted thumb
+# swings under the palm into the ball and throws it out of the socket (collection
+# development attempts 0-39 of scene 101: 8 placed of 28 carried to the socket, against 13
+# opening flat; studies/operator_model/README.md). Lifting at once carried the ball, stuck
+# to the thumb pad, out again.
 _RELEASE_SHAPE = OPEN
 _RELEASE_DRAW = 0.018
 _RELEASE_WAIT = 0.6
