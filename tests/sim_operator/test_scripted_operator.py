@@ -163,11 +163,11 @@ def test_ball_script_phases_in_world_frame():
     }
     centre = lambda t: _robot_grasp(frames[round(t * 30)].right)[0]  # noqa: E731
     t_of = {k.label: k.t for k in s.hands["right"]}
-    hold, lifted, placed = t_of["close"], t_of["lift"], t_of["place"]
-    # The robot hand's grasp centre is on the ball when holding, then lifted and placed.
-    np.testing.assert_allclose(centre(hold)[:2], BALL[:2], atol=0.01)
-    assert centre(hold)[2] == pytest.approx(BALL[2], abs=0.03)
-    assert centre(lifted)[2] > centre(hold)[2] + 0.08
+    closed, lifted, placed = t_of["close"], t_of["lift"], t_of["place"]
+    # The robot hand's grasp centre is on the ball once closed, then lifted and placed.
+    np.testing.assert_allclose(centre(closed)[:2], BALL[:2], atol=0.01)
+    assert centre(closed)[2] == pytest.approx(BALL[2], abs=0.03)
+    assert centre(lifted)[2] > centre(closed)[2] + 0.08
     np.testing.assert_allclose(centre(placed)[:2], HOLDER[:2], atol=0.01)
     # Head near 1.6 m in the headset frame; left hand idles but is tracked.
     f = next(iter(ScriptedOperator(s, OperatorImperfections.none()).frames(0.1)))
